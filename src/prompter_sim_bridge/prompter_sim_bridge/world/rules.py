@@ -19,12 +19,10 @@ import pybullet as p
 
 from prompter_common import vocabulary as V
 
-from . import builder
+from . import builder, placement
 from .scene import Receptacle, SceneObject
 
 KNIVES = ("Knife", "ButterKnife")     # ALFRED's check is '"Knife" in held objectId', so both cut
-GRID = 0.04                           # spacing of candidate spots on a surface, m
-SHELF_GAP = 0.25                      # an occupant resting this far above a surface is on another shelf, m
 WATER_HOLDERS = ("Cup", "Mug", "Bowl", "Pot", "Kettle", "WateringCan")
 
 
@@ -114,10 +112,10 @@ def put(world, sid, cls):
         return False, f"PutObject: a {held.cls} cannot be put in/on a {cls}"
     if cls in V.OPENABLE and not target.is_open:
         return False, f"PutObject: {cls} is closed"
-    spot = _free_spot(world, target, held) if is_recep else (target.x, target.y, _top(target))
+    spot = placement.free_spot(world, target, held) if is_recep else (target.x, target.y, _top(target), held.yaw)
     if spot is None:
         return False, f"PutObject: no room for the {held.cls} on the {cls}"
-    x, y, z_surface = spot
+    x, y, z_surface, held.yaw = spot
     dx, dy = x - held.x, y - held.y
     dz = z_surface + builder.object_half_height(held.cls) - held.z
     for o in [held] + _contents(world, held.id):
@@ -241,43 +239,5 @@ def _paint(world, target) -> None:
         b.set_colour(target.id, spec["rgb_on"] if target.is_on else spec["rgb"])
 
 
-
 def _top(o: SceneObject) -> float:
     return o.z + builder.object_half_height(o.cls)
-
-
-
-def _free_spot(world, r: Receptacle, held: SceneObject) -> Optional[Tuple[float, float, float]]:
-    """The free spot on/in ``r`` nearest the robot (so it stays in view and in reach), or None."""
-    s = builder.surface(r)
-    rad = builder.object_radius(held.cls)
-    us = _axis(s.cx, s.hx, rad)
-    vs = _axis(0.0, s.hy, rad)
-    uu, vv = [a.ravel() for a in np.meshgrid(us, vs)]
-    c, sn = math.cos(r.yaw), math.sin(r.yaw)
-    # Occupants (objects and receptacles resting on r) as circles in r's local frame.
-    occ = []
-    for o in world.scene.objects:
-        # What stands on a higher shelf of r (a rebuilt fridge keeps ALFRED's heights) leaves its floor free.
-        if o.parent == r.id and o.z - builder.object_half_height(o.cls) < s.z + SHELF_GAP:
-            occ.append((o.x, o.y, builder.object_radius(o.cls)))
-    for q in world.scene.receptacles:
-        if q.parent == r.id:
-            sx, sy, _ = builder.recep_size(q)
-            occ.append((q.x, q.y, math.hypot(sx, sy) / 2))
-    free = np.ones(uu.shape, dtype=bool)
-    for ox, oy, orad in occ:
-        du, dv = c * (ox - r.x) + sn * (oy - r.y), -sn * (ox - r.x) + c * (oy - r.y)
-        free &= np.hypot(uu - du, vv - dv) >= orad + rad
-    if not free.any():
-        return None
-    mx, my = r.x + c * uu - sn * vv, r.y + sn * uu + c * vv
-    k = int(np.argmin(np.where(free, np.hypot(mx - world.x, my - world.y), np.inf)))
-    return float(mx[k]), float(my[k]), s.z
-
-
-def _axis(centre: float, half: float, rad: float) -> np.ndarray:
-    if half <= rad:                        # narrower than the object: only the centre line
-        return np.array([centre])
-    n = int((2 * (half - rad)) / GRID) + 1
-    return centre + np.linspace(-(half - rad), half - rad, max(n, 1))
