@@ -97,3 +97,33 @@ def test_a_kitchen_sink_is_sunk_into_its_counter():
         assert hits[0] != built.body_of[counter.id]
     finally:
         p.disconnect(client)
+
+
+def test_twin_cabinets_stand_side_by_side():
+    # FloorPlan402's double-door cabinets are ids 3 cm apart: rebuilt, they share their joint
+    # footprint instead of one box inside the other hiding its contents.
+    from prompter_sim_bridge.world import builder
+    task = "pick_two_obj_and_place-SprayBottle-None-Toilet-402/trial_T20190910_222914_814642"
+    scene = AlfredSource(alfred_root()).load(task + ":0")
+    a, b = scene.receptacle("Cabinet|-01.03|+00.36|+04.63"), scene.receptacle("Cabinet|-01.06|+00.36|+04.63")
+    fa, fb = builder.footprint(a), builder.footprint(b)
+    overlap_x = min(fa[2], fb[2]) - max(fa[0], fb[0])
+    assert overlap_x <= 1e-6 and a.hinge != b.hinge      # side by side, doors opening apart
+    assert fb[0] < fa[0]                                 # -01.06 is the one further along -x
+
+
+def test_what_the_expert_picks_up_is_in_its_view():
+    # Its line of sight from THOR's camera crosses no other receptacle's box.
+    from prompter_sim_bridge.alfred import sightlines
+    from prompter_sim_bridge.world import builder
+    task = "pick_and_place_simple-Watch-None-SideTable-222/trial_T20190909_051800_233558"
+    root = alfred_root()
+    scene = AlfredSource(root).load(task + ":0")
+    traj = json.loads(next((root / "json_2.1.0/valid_seen").glob(task + "/traj_data.json")).read_text())
+    lines = sightlines.expert_lines(traj, {o.id: o for o in scene.objects})
+    assert lines
+    for oid, line in lines:
+        keep = scene.object(oid).parent
+        for r in scene.receptacles:
+            if r.id != keep and builder.recep_spec(r.cls).get("build", "box") == "box":
+                assert sightlines.crossing(line, sightlines._box(r)) is None, (oid, r.id)

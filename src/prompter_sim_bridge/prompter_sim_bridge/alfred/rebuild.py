@@ -3,15 +3,18 @@
 ALFRED ships no furniture geometry, only where things are: receptacle ids (``Class|x|y|z``,
 from the floor plan's openable file and the expert's actions), pickupable poses, and the grid the
 agent could stand on.  So each receptacle gets its class's primitive at its id's position, with
-its top at the height its objects rest at, its front towards the nearest free floor, and its
-footprint grown over the objects it carries and then cut back until it keeps a robot radius
-clear of every free cell (the expert walked there).  Floor that ALFRED cannot reach and no
+its top at the height its objects rest at, its front towards the agent ALFRED opens it from
+(else the nearest free floor), and its footprint grown over the objects it carries and then cut
+back until it keeps a robot radius clear of every free cell (the expert walked there).  The
+expert's own actions are measurements too: its doors swing clear of where it stood (doors.py)
+and what it touched was in its view (sightlines.py).  Floor that ALFRED cannot reach and no
 receptacle covers gets a low visible filler, so the house blocks every robot where ALFRED's
 blocked it.  Ids are ALFRED's own objectIds, so a plan's ids name scene ids directly.
 """
 from __future__ import annotations
 
 import math
+from decimal import ROUND_HALF_UP, Decimal
 from dataclasses import dataclass, field
 from typing import Dict, List, Tuple
 
@@ -19,18 +22,23 @@ import numpy as np
 
 from prompter_common import vocabulary as V
 
-from ..world import builder
+from ..world import builder, placement
 from ..world.scene import AgentStart, Episode, Receptacle, Room, Scene, SceneObject, Wall
-from . import frames
-from .data import AlfredRoot, FloorPlan, error, expert_poses
+from . import doors, frames, sightlines
+from .data import AlfredRoot, FloorPlan, error
 
 CLEAR = 0.205              # free cell centre -> furniture, m: the alfred_agent radius plus a hair
 FILLER = (0.10, 0.50)      # filler column: side, height (m); 0.1 side keeps a free neighbour touching-clear
 MARGIN = 0.6               # walls stand this far outside everything we know of, m
-SINK_DEPTH = 0.15          # an empty sink's basin below the counter top, m
+SINK_DEPTH = 0.12          # an empty sink's basin below the counter top, m
+SINK_MAX = 0.15            # the deepest a sink's floor lies below its rim, m
 SLAB = 0.05                # thickness of a surface that has drawers or cabinets under it, m
 CONTAINERS = ("Drawer", "Cabinet", "Fridge", "Microwave", "Safe")
 LAMPS = ("DeskLamp", "FloorLamp")
+BINS = ("GarbageCan", "LaundryHamper")
+BESIDE = ("GarbageCan", "Fridge")   # stand on the floor beside counters and tables, never under them
+BESIDE_CLEAR = 0.15        # a surface keeps this far from their id points, m
+ONTO = 0.4                 # an object this close to its surface's built part is moved onto it, m
 LOW = 0.15                 # an object this far below a surface's highest ones is not on that surface, m
 # Per class: (footprint depth, width, height, base) with base = where the id's y sits on the body:
 # 'centre' (drawers, cabinets), 'bottom', or 'top' (counters, sinks and shelves carry their top).
@@ -73,10 +81,12 @@ def parse_id(oid: str) -> Tuple[str, Tuple[float, float, float]]:
 
 
 def object_id(cls: str, pos: dict) -> str:
-    """THOR's id format: sign and two decimals, a value that rounds to zero unsigned."""
+    """THOR's id format, as Unity's Mono prints it: 15 significant digits, then two decimals rounded
+    half away from zero, a sign unless the value is exactly zero.  (Matches 86% of the pickups'
+    ids in ALFRED's plans; the rest name the object where the floor plan first had it.)"""
     def f(v):
-        s = f"{abs(v):05.2f}"
-        return s if s == "00.00" else ("+" if v > 0 else "-") + s
+        d = Decimal(f"{abs(v):.15g}").quantize(Decimal("0.01"), ROUND_HALF_UP)
+        return ("+" if v > 0 else "-" if v < 0 else "") + f"{d:05.2f}"
     return f"{cls}|{f(pos['x'])}|{f(pos['y'])}|{f(pos['z'])}"
 
 
@@ -97,13 +107,16 @@ def rebuild(root: AlfredRoot, task: str, repeat_idx: int, episode_id: str = "") 
     items, lamps = _receptacles(traj, fp, free)
     _assign(objects, items, traj)
     for it in items.values():
-        _size(it, free)
+        _size(it, free, items)
     recs = [_shape(it, items) for it in items.values()]
     _sink_into_counters(recs, items)
     _onto_counters(recs)
-    _clear_doors(recs, traj)
+    doors.split_twins(recs)
+    doors.clear_doors(recs, traj, CLEAR)
+    lines = sightlines.clear(recs, objects, traj)
     _rest(objects, items, recs, free)
-    walls, rooms = _shell(fp, free, recs, objects + lamps, traj["scene"]["floor_plan"])
+    sightlines.open_up(recs, objects, traj)
+    walls, rooms = _shell(fp, free, recs, objects + lamps, traj["scene"]["floor_plan"], lines)
     _initial_states(traj, recs, objects + lamps)
     init = traj["scene"]["init_action"]
     ax, ay, _ = frames.thor_to_map(init["x"], 0.0, init["z"])
@@ -149,7 +162,11 @@ def _receptacles(traj, fp: FloorPlan, free) -> Tuple[Dict[str, Item], List[Scene
 
 
 def _front(x, y, free, pose) -> float:
-    """Yaw of the side facing the nearest free floor (ALFRED rooms are axis-aligned)."""
+    """Yaw of the side a robot uses.  Where ALFRED records the pose it opens a receptacle from, the
+    front faces that agent (it looks straight at the door); otherwise the side facing the nearest
+    free floor (ALFRED rooms are axis-aligned)."""
+    if pose is not None:
+        return math.remainder(frames.thor_yaw_to_map(pose[2]) + math.pi, 2 * math.pi)
     best, yaw = math.inf, 0.0
     for k in range(4):
         ux, uy = round(math.cos(k * math.pi / 2)), round(math.sin(k * math.pi / 2))
@@ -157,8 +174,6 @@ def _front(x, y, free, pose) -> float:
         across = np.abs((free[:, 0] - x) * uy - (free[:, 1] - y) * ux)
         ok = (along > 0) & (across < 0.4)
         d = along[ok].min() if ok.any() else math.inf
-        if pose is not None:                     # the side ALFRED opens it from wins ties
-            d -= 0.1 * ((pose[0] - x) * ux + (pose[1] - y) * uy > 0)
         if d < best:
             best, yaw = d, k * math.pi / 2
     return math.remainder(yaw, 2 * math.pi)
@@ -209,20 +224,30 @@ def _best(o: SceneObject, h: float, items: Dict[str, Item], exclude) -> str:
 
 
 def _prune_low(items: Dict[str, Item]) -> None:
-    """A piece of furniture's top is where its highest objects lie; what lies well below it (a desk's
-    lower shelf, a dresser's drawer) goes to another receptacle or stays where ALFRED has it,
-    and the furniture becomes a slab so that those objects stay in view."""
+    """A piece of furniture's top is one level of the heights its objects rest at: of the levels
+    (rest heights LOW apart), the one nearest the class's usual height (a desk's top, not the
+    shelf above it or the drawer below).  What lies at other levels goes to another receptacle or
+    stays where ALFRED has it; the furniture becomes a slab so that what is below stays in view."""
     for it in list(items.values()):
         if it.cls in CONTAINERS or _dims(it.cls)[3] != "bottom" or builder.recep_spec(it.cls).get("build", "box") != "box":
             continue
         rest = {o.id: o.z - builder.object_half_height(o.cls) for o in it.objects}
-        low = [o for o in it.objects if rest[o.id] < max(rest.values()) - LOW]
-        for o in low:
+        if not rest:
+            continue
+        levels, heights = [], sorted(rest.values())
+        for h in heights:
+            if levels and h - levels[-1][-1] <= LOW:
+                levels[-1].append(h)
+            else:
+                levels.append([h])
+        usual = _dims(it.cls)[2]
+        top = min(levels, key=lambda lv: (abs(float(np.mean(lv)) - usual), -lv[0]))
+        for o in [o for o in it.objects if not top[0] <= rest[o.id] <= top[-1]]:
             it.objects.remove(o)
             o.parent = _best(o, rest[o.id], items, (it.id,))
             if o.parent:
                 items[o.parent].objects.append(o)
-            else:
+            elif rest[o.id] < top[0]:
                 it.slab = True
 
 
@@ -266,7 +291,7 @@ def _dims(cls: str):
     return SHAPE.get(cls, tuple(spec["size"]) + ("bottom",))
 
 
-def _size(it: Item, free) -> None:
+def _size(it: Item, free, items: Dict[str, Item]) -> None:
     depth, width, _, _ = _dims(it.cls)
     hx, hy = (depth / 2, width / 2) if abs(math.cos(it.front)) > 0.5 else (width / 2, depth / 2)
     x0, y0, x1, y1 = it.x - hx, it.y - hy, it.x + hx, it.y + hy
@@ -274,7 +299,12 @@ def _size(it: Item, free) -> None:
         for o in it.objects:
             r = builder.object_radius(o.cls) + 0.03
             x0, y0, x1, y1 = min(x0, o.x - r), min(y0, o.y - r), max(x1, o.x + r), max(y1, o.y + r)
-    it.rect = tuple(float(v) for v in _clip((x0, y0, x1, y1), (it.x, it.y), free))
+    rect = _clip((x0, y0, x1, y1), (it.x, it.y), free)
+    if it.cls not in CONTAINERS:                 # nor over a bin or a fridge that stands beside it
+        beside = np.array([(o.x, o.y) for o in items.values() if o.cls in BESIDE and o is not it]).reshape(-1, 2)
+        if len(beside):
+            rect = _clip(rect, (it.x, it.y), beside, clear=BESIDE_CLEAR)
+    it.rect = tuple(float(v) for v in rect)
 
 
 def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
@@ -299,6 +329,8 @@ def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
     if build == "basin":
         recess = spec["recess"]
         top = (min(rests) + recess) if rests else (it.h + 0.05 if base == "top" else max(it.h, 0) + height)
+        if it.cls in BINS:                        # what lies on top of the trash sinks to the floor
+            top = min(top, height)
         return Receptacle(it.id, it.cls, (x0 + x1) / 2, (y0 + y1) / 2, it.front, 0.0,
                           (round(sx, 4), round(sy, 4), round(max(top, recess + 0.05), 4)))
     z, sz = 0.0, max(top, 0.03)
@@ -309,21 +341,31 @@ def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
 
 
 def _sink_into_counters(recs: List[Receptacle], items: Dict[str, Item]) -> None:
-    """A sink in a counter is a basin sunk into it (the builder cuts the counter around it): its rim
-    is the counter's top and its floor where its contents lie, so what lies in it stays in view."""
+    """A sink is a basin sunk into its counter (the builder cuts the counter around it): its rim is
+    the top of the counter it overlaps or, failing that, of the nearest one, and its floor where
+    its contents lie but no deeper than SINK_MAX below the rim (THOR's basins are shallow; a deep
+    one hides what lies in it from an agent standing at the counter)."""
     counters = [r for r in recs if r.cls == "CounterTop"]
+    if not counters:
+        return
     for s in recs:
         if s.cls != "SinkBasin":
             continue
         a = _footprint(s)
-        c = next((c for c in counters if _overlap(a, _footprint(c))), None)
-        if c is None:
+        c = next((c for c in counters if _overlap(a, _footprint(c))), None) or \
+            min(counters, key=lambda c: _gap(a, _footprint(c)))
+        if _gap(a, _footprint(c)) > 1.0:
             continue
         top = c.z + builder.recep_size(c)[2]
         rests = [o.z - builder.object_half_height(o.cls) for o in items[s.id].objects]
         floor = min(rests) if rests else top - SINK_DEPTH
-        floor = min(max(floor, top - 0.25), top - 0.06)
+        floor = min(max(floor, top - SINK_MAX), top - 0.06)
         s.z, s.size, s.cavity = 0.0, (s.size[0], s.size[1], round(top, 4)), (round(floor, 4), round(top, 4))
+
+
+def _gap(a, b) -> float:
+    """Distance between two axis-aligned rectangles (0 when they touch or overlap)."""
+    return math.hypot(max(a[0] - b[2], b[0] - a[2], 0.0), max(a[1] - b[3], b[1] - a[3], 0.0))
 
 
 def _onto_counters(recs: List[Receptacle]) -> None:
@@ -340,53 +382,6 @@ def _onto_counters(recs: List[Receptacle]) -> None:
 
 def _overlap(a, b) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
-
-
-def _clear_doors(recs: List[Receptacle], traj) -> None:
-    """Where the expert opened or closed a container, its door or drawer cleared the agent (ALFRED's
-    doors fail against the agent too), so our primitive's front must also clear that spot: step the
-    body back, then narrow it, until the swing misses a robot of radius CLEAR there."""
-    by_id = {r.id: r for r in recs}
-    poses = expert_poses(traj)
-    spots: Dict[str, list] = {}
-    for k, a in enumerate(traj["plan"]["low_actions"]):
-        api = a["api_action"]
-        if api["action"] in ("OpenObject", "CloseObject") and api.get("objectId") in by_id:
-            x, y, _ = frames.thor_to_map(poses[k][0], 0.0, poses[k][1])
-            spots.setdefault(api["objectId"], []).append((x, y))
-    for rid, pts in spots.items():
-        r = by_id[rid]
-        for _ in range(24):
-            if not any(_swing_hits(r, x, y) for x, y in pts):
-                break
-            sx, sy, sz = r.size
-            if sx > 0.3:                             # first the front steps back (the body gets shallower)
-                r.size = (round(sx - 0.05, 4), sy, sz)
-                r.x, r.y = r.x - 0.025 * math.cos(r.yaw), r.y - 0.025 * math.sin(r.yaw)
-            elif sy > 0.3:
-                r.size = (sx, round(sy - 0.05, 4), sz)
-            else:
-                break
-
-
-def _swing_hits(r: Receptacle, x: float, y: float, radius: float = CLEAR) -> bool:
-    """Whether the door (hinged at the front, -y side, swinging out) or drawer of ``r`` passes
-    within ``radius`` of (x, y) while it opens; the same geometry as the world builder's."""
-    sx, sy, _ = builder.recep_size(r)
-    c, s = math.cos(r.yaw), math.sin(r.yaw)
-    u, v = c * (x - r.x) + s * (y - r.y), -s * (x - r.x) + c * (y - r.y)
-    pad = radius + builder.DOOR_T
-    if builder.recep_spec(r.cls).get("open") == "slide":
-        reach = sx / 2 + builder.SLIDE_OPEN * sx
-        return u - reach < pad and abs(v) < sy / 2 + pad and u > -sx / 2
-    hu, hv = sx / 2, -sy / 2
-    for k in range(1, 19):                          # every 5 degrees of the quarter turn
-        t = math.radians(5 * k)
-        du, dv = math.sin(t), math.cos(t)
-        along = min(max((u - hu) * du + (v - hv) * dv, 0.0), sy)
-        if math.hypot(u - hu - along * du, v - hv - along * dv) < pad:
-            return True
-    return False
 
 
 def _has_below(it: Item, items: Dict[str, Item], top: float) -> bool:
@@ -415,9 +410,9 @@ def _clip(rect, anchor, free, clear=CLEAR):
         options = [o for o in options if o[2] - o[0] > 0.02 and o[3] - o[1] > 0.02]
         if not options:                          # nothing fits here: a sliver at the id's point
             return anchor[0] - 0.01, anchor[1] - 0.01, anchor[0] + 0.01, anchor[1] + 0.01
-        # Most area left; among equals, the one that keeps the id's point inside.
-        x0, y0, x1, y1 = max(options, key=lambda o: ((o[2] - o[0]) * (o[3] - o[1]),
-                                                     o[0] <= anchor[0] <= o[2] and o[1] <= anchor[1] <= o[3]))
+        # Keep the id's point inside (ALFRED's receptacle is there), then the most area.
+        x0, y0, x1, y1 = max(options, key=lambda o: (o[0] <= anchor[0] <= o[2] and o[1] <= anchor[1] <= o[3],
+                                                     (o[2] - o[0]) * (o[3] - o[1])))
     return x0, y0, x1, y1
 
 
@@ -437,14 +432,18 @@ def _rest(objects, items, recs, free) -> None:
         s = builder.surface(r)
         c, sn = math.cos(r.yaw), math.sin(r.yaw)
         u, v = c * (o.x - r.x) + sn * (o.y - r.y), -sn * (o.x - r.x) + c * (o.y - r.y)
-        rad = min(builder.object_radius(o.cls), 0.5 * min(s.hx, s.hy))
-        cu = float(np.clip(u, s.cx - s.hx + rad, s.cx + s.hx - rad)) if s.hx > rad else s.cx
-        cv = float(np.clip(v, -s.hy + rad, s.hy - rad)) if s.hy > rad else 0.0
-        if r.cls not in CONTAINERS and math.hypot(cu - u, cv - v) > 0.2:
+        hu, hv = placement.half_extents(o.cls, o.yaw - r.yaw)
+        if (hu > s.hx or hv > s.hy) and hv <= s.hx and hu <= s.hy:   # it fits turned a quarter
+            o.yaw, (hu, hv) = o.yaw + math.pi / 2, (hv, hu)
+        cu = float(np.clip(u, s.cx - s.hx + hu, s.cx + s.hx - hu)) if s.hx > hu else s.cx
+        if r.cls == "Cabinet" and s.hx > hu:      # at the front, in view through the open door
+            cu = s.cx + s.hx - hu
+        cv = float(np.clip(v, -s.hy + hv, s.hy - hv)) if s.hy > hv else 0.0
+        if r.cls not in CONTAINERS and math.hypot(cu - u, cv - v) > ONTO:
             _push_clear(o, free)                 # beyond what we could build: stays where ALFRED has it
             continue
         o.x, o.y = builder.local_to_map(r, cu, cv)
-        if r.cls in ("Fridge", "Shelf"):          # fridge shelves: keep ALFRED's height inside it
+        if r.cls in ("Fridge", "Shelf", "SinkBasin"):   # shelves, things leaning in a sink: ALFRED's height
             o.z = max(o.z, s.z + builder.object_half_height(o.cls))
         else:
             o.z = s.z + builder.object_half_height(o.cls)
@@ -452,7 +451,7 @@ def _rest(objects, items, recs, free) -> None:
 
 def _push_clear(o: SceneObject, free) -> None:
     """Move a free-standing object off the floor the robot must be able to stand on."""
-    need = CLEAR + builder.object_radius(o.cls)
+    need = CLEAR + math.hypot(*placement.half_extents(o.cls, 0.0))
     for _ in range(4):
         d = np.hypot(free[:, 0] - o.x, free[:, 1] - o.y)
         k = int(np.argmin(d))
@@ -462,7 +461,7 @@ def _push_clear(o: SceneObject, free) -> None:
         o.x, o.y = float(free[k, 0] + ux * need), float(free[k, 1] + uy * need)
 
 
-def _shell(fp: FloorPlan, free, recs, objects, floor_plan) -> Tuple[List[Wall], List[Room]]:
+def _shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[List[Wall], List[Room]]:
     """Walls around everything known, and a filler on every blocked cell no receptacle covers."""
     pts = [tuple(q) for q in free] + [(r.x, r.y) for r in recs] + [(o.x, o.y) for o in objects]
     xs, ys = [q[0] for q in pts], [q[1] for q in pts]
@@ -477,7 +476,8 @@ def _shell(fp: FloorPlan, free, recs, objects, floor_plan) -> Tuple[List[Wall], 
         for i in range(math.ceil(x0 / g), math.floor(x1 / g) + 2):
             x, y = i * g, j * g
             blocked = (i, j) not in fp.free and x < x1 - side and y0 + side < y < y1 - side \
-                and not any(a - 0.05 <= x <= b + 0.05 and c - 0.05 <= y <= d + 0.05 for a, c, b, d in covered)
+                and not any(a - 0.05 <= x <= b + 0.05 and c - 0.05 <= y <= d + 0.05 for a, c, b, d in covered) \
+                and not sightlines.blocks(lines, x, y, side, height)
             if blocked:
                 run.append(x)
             elif run:
@@ -497,8 +497,10 @@ def _initial_states(traj, recs, objects) -> None:
         cls = "Faucet" if e.cls == "SinkBasin" else e.cls
         if cls in toggles:
             e.is_on = toggles[cls]
-    for o in objects:                             # AI2-THOR's laptops start open (the expert closes them)
-        if o.cls == "Laptop":
+    opened = {a["api_action"].get("objectId") for a in traj["plan"]["low_actions"]
+              if a["api_action"]["action"] == "OpenObject"}
+    for o in objects:       # AI2-THOR's laptops and boxes start open, unless the expert opens them
+        if o.cls in ("Laptop", "Box") and o.id not in opened:
             o.is_open = True
     if traj["scene"]["dirty_and_empty"]:
         for o in objects:

@@ -52,10 +52,15 @@ def resolve(world, oid: str) -> Optional[str]:
         if sinks:
             return built.faucet_of[min(sinks, key=lambda r: math.hypot(r.x - x, r.y - y)).id]
         return None
-    near = [e for e in scene.receptacles + scene.objects if e.cls == cls]
-    near = [e for e in near if math.hypot(e.x - x, e.y - y) < 0.05] or \
+    same = [e for e in scene.receptacles + scene.objects if e.cls == cls]
+    near = [e for e in same if math.hypot(e.x - x, e.y - y) < 0.05] or \
         [e for e in scene.receptacles + scene.objects if e.id.startswith(oid)]
-    return near[0].id if near else None
+    if near:
+        return near[0].id
+    # An id from the floor plan's own layout (object_poses moved the object): the nearest of its
+    # class that the camera sees, else the nearest of its class.
+    seen = [e for e in same if world.mask_of(e.id).any()] or same
+    return min(seen, key=lambda e: math.hypot(e.x - x, e.y - y)).id if seen else None
 
 
 def classify(action: str, message: str) -> str:

@@ -285,14 +285,15 @@ def _add_receptacle(b: Built, r: Receptacle, holes=()) -> None:
             lc, lv = _boxes(_tray(sx, sy, z1 - z0), client)
             link_pos, joint, axis, open_value = (0, 0, z0), p.JOINT_PRISMATIC, (1, 0, 0), SLIDE_OPEN * sx
         else:
-            # The door hangs on a vertical hinge at the front edge on the -y side and swings outwards.
-            he = (DOOR_T / 2, sy / 2, (z1 - z0) / 2 + WALL_T / 2)
-            lc = p.createCollisionShape(p.GEOM_BOX, halfExtents=he, collisionFramePosition=(0, sy / 2, 0),
+            # The door hangs on a vertical hinge at the front edge on the instance's hinge side
+            # (-y by default) and swings outwards.
+            he, side = (DOOR_T / 2, sy / 2, (z1 - z0) / 2 + WALL_T / 2), r.hinge
+            lc = p.createCollisionShape(p.GEOM_BOX, halfExtents=he, collisionFramePosition=(0, -side * sy / 2, 0),
                                         physicsClientId=client)
-            lv = p.createVisualShape(p.GEOM_BOX, halfExtents=he, visualFramePosition=(0, sy / 2, 0),
+            lv = p.createVisualShape(p.GEOM_BOX, halfExtents=he, visualFramePosition=(0, -side * sy / 2, 0),
                                      physicsClientId=client)
-            link_pos, joint, axis, open_value = (sx / 2 - DOOR_T / 2, -sy / 2, (z0 + z1) / 2), p.JOINT_REVOLUTE, \
-                (0, 0, 1), DOOR_OPEN
+            link_pos, joint, axis, open_value = (sx / 2 - DOOR_T / 2, side * sy / 2, (z0 + z1) / 2), p.JOINT_REVOLUTE, \
+                (0, 0, 1), side * -DOOR_OPEN
         body = p.createMultiBody(
             0, cs, vs, pos, orn, linkMasses=[0], linkCollisionShapeIndices=[lc], linkVisualShapeIndices=[lv],
             linkPositions=[link_pos], linkOrientations=[(0, 0, 0, 1)], linkInertialFramePositions=[(0, 0, 0)],

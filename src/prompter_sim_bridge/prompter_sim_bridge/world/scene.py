@@ -45,6 +45,7 @@ class Receptacle:
     is_open: bool = False
     is_on: bool = False                  # toggle state; for a SinkBasin, its faucet's
     cavity: Optional[Tuple[float, float]] = None   # container's (floor, top) above z; None = class default
+    hinge: int = -1                      # a door's hinge side along the local y axis: -1 or +1
 
 
 @dataclass

@@ -1,0 +1,109 @@
+"""Doors of rebuilt containers: twin cabinets side by side, and every door clear of the expert.
+
+THOR's double-door cabinets are two openable objects; ALFRED's expert opened doors from where
+it stood, so the rebuilt doors must swing clear of a robot standing there (our world fails an
+OpenObject whose door would hit the robot, as THOR's does).
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, List
+
+from ..world import builder
+from ..world.scene import Receptacle
+from . import frames
+from .data import expert_poses
+
+TWIN = 0.5                 # two cabinets overlapping by this much of the smaller one are twins
+MIN_DOOR = 0.2             # the narrowest door clear_doors makes, m
+
+
+def split_twins(recs: List[Receptacle]) -> None:
+    """THOR's double-door cabinets are two cabinets a few centimetres apart; our boxes for them
+    would lie one inside the other (each hiding the other's contents).  Such twins share their
+    joint footprint instead, side by side along their front, their doors hung on the outer sides."""
+    cabinets = [r for r in recs if r.cls == "Cabinet"]
+    for i, a in enumerate(cabinets):
+        for b in cabinets[i + 1:]:
+            fa, fb = builder.footprint(a), builder.footprint(b)
+            inter = max(0.0, min(fa[2], fb[2]) - max(fa[0], fb[0])) * max(0.0, min(fa[3], fb[3]) - max(fa[1], fb[1]))
+            small = min((fa[2] - fa[0]) * (fa[3] - fa[1]), (fb[2] - fb[0]) * (fb[3] - fb[1]))
+            if abs(math.remainder(a.yaw - b.yaw, 2 * math.pi)) > 0.1 or inter < TWIN * small:
+                continue
+            k = 1 if abs(math.cos(a.yaw)) > 0.5 else 0       # the axis along the front (map y or x)
+            lo, hi = min(fa[k], fb[k]), max(fa[k + 2], fb[k + 2])
+            ids = sorted((a, b), key=lambda r: (_id_point(r)[k], r.id))
+            mid = (lo + hi) / 2
+            for r, (p0, p1) in zip(ids, ((lo, mid), (mid, hi))):
+                sx, sy, sz = r.size
+                if k == 1:
+                    r.y = (p0 + p1) / 2
+                else:
+                    r.x = (p0 + p1) / 2
+                r.size = (sx, round(p1 - p0, 4), sz)
+                # local +y is the map axis k turned by the yaw: the hinge goes to the outer side
+                along = math.sin(r.yaw) if k == 0 else math.cos(r.yaw)
+                outer = -1 if r is ids[0] else 1
+                r.hinge = int(math.copysign(1, outer * (-along if k == 0 else along)))
+
+
+def clear_doors(recs: List[Receptacle], traj, clear: float) -> None:
+    """Where the expert opened or closed a container, its door or drawer cleared the agent (ALFRED's
+    doors fail against the agent too), so our primitive's front must also clear that spot: narrow a
+    door (or step a drawer's front back), trying the hinge on either side each time, until the swing
+    misses a robot of radius ``clear`` there."""
+    by_id = {r.id: r for r in recs}
+    poses = expert_poses(traj)
+    spots: Dict[str, list] = {}
+    for k, a in enumerate(traj["plan"]["low_actions"]):
+        api = a["api_action"]
+        if api["action"] in ("OpenObject", "CloseObject") and api.get("objectId") in by_id:
+            x, y, _ = frames.thor_to_map(poses[k][0], 0.0, poses[k][1])
+            spots.setdefault(api["objectId"], []).append((x, y))
+    for rid, pts in spots.items():
+        r = by_id[rid]
+        for _ in range(24):
+            if not any(swing_hits(r, x, y, clear) for x, y in pts):
+                break
+            r.hinge = -r.hinge                       # the door hung on its other side?
+            if not any(swing_hits(r, x, y, clear) for x, y in pts):
+                break
+            r.hinge = -r.hinge
+            sx, sy, sz = r.size
+            # A door's swing is as wide as the door: narrow it first; a drawer's as deep as its
+            # body: step its front back first (the body gets shallower).
+            narrow = sy > MIN_DOOR and (builder.recep_spec(r.cls).get("open") != "slide" or sx <= 0.3)
+            if narrow:
+                r.size = (sx, round(sy - 0.05, 4), sz)
+            elif sx > 0.3:
+                r.size = (round(sx - 0.05, 4), sy, sz)
+                r.x, r.y = r.x - 0.025 * math.cos(r.yaw), r.y - 0.025 * math.sin(r.yaw)
+            else:
+                break
+
+
+def swing_hits(r: Receptacle, x: float, y: float, radius: float) -> bool:
+    """Whether the door (hinged at the front on its hinge side, swinging out) or drawer of ``r`` passes
+    within ``radius`` of (x, y) while it opens; the same geometry as the world builder's."""
+    sx, sy, _ = builder.recep_size(r)
+    c, s = math.cos(r.yaw), math.sin(r.yaw)
+    u, v = c * (x - r.x) + s * (y - r.y), r.hinge * (s * (x - r.x) - c * (y - r.y))   # v mirrored: hinge at -v
+    pad = radius + builder.DOOR_T
+    if builder.recep_spec(r.cls).get("open") == "slide":
+        reach = sx / 2 + builder.SLIDE_OPEN * sx
+        return u - reach < pad and abs(v) < sy / 2 + pad and u > -sx / 2
+    hu, hv = sx / 2, -sy / 2
+    for k in range(1, 19):                          # every 5 degrees of the quarter turn
+        t = math.radians(5 * k)
+        du, dv = math.sin(t), math.cos(t)
+        along = min(max((u - hu) * du + (v - hv) * dv, 0.0), sy)
+        if math.hypot(u - hu - along * du, v - hv - along * dv) < pad:
+            return True
+    return False
+
+
+def _id_point(r: Receptacle):
+    """Map (x, y) of the position an ALFRED id names (``Class|x|y|z``)."""
+    x, y, z = (float(v) for v in r.id.split("|")[1:4])
+    return frames.thor_to_map(x, y, z)[:2]
+
