@@ -22,6 +22,7 @@ setup(
             'controller = prompter_controller.controller_node:main',
             'prompter-plan-bench = prompter_controller.plan_bench:main',
             'prompter-run-episode = prompter_controller.run_episode:main',
+            'prompter-benchmark = prompter_controller.benchmark:main',
         ],
     },
 )

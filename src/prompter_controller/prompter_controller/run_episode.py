@@ -11,6 +11,7 @@ import os
 import sys
 import threading
 import time
+from typing import Callable, Optional
 
 import rclpy
 from prompter_interfaces.action import FollowInstruction
@@ -22,47 +23,79 @@ from std_srvs.srv import Trigger
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
 
 
-def wait(future, timeout: float, what: str):
+class Cancelled(RuntimeError):
+    """The run was interrupted while an episode was in flight."""
+
+
+def wait(future, timeout: float, what: str, cancel: Optional[threading.Event] = None,
+         watch: Optional[Callable[[], Optional[str]]] = None):
+    """The future's result; raises on timeout, on ``cancel``, or as soon as ``watch()`` names a
+    problem (a dead node: its answer will never come)."""
     deadline = time.monotonic() + timeout
+    n = 0
     while not future.done():
         if time.monotonic() > deadline:
             raise TimeoutError(f"{what}: no answer within {timeout:.0f} s")
+        if cancel is not None and cancel.is_set():
+            raise Cancelled(f"{what}: interrupted")
+        n += 1
+        if watch is not None and n % 50 == 0:
+            problem = watch()
+            if problem:
+                raise RuntimeError(f"{what}: {problem}")
         time.sleep(0.01)
     return future.result()
 
 
-def call(node, kind, name, request, timeout=30.0):
-    client = node.create_client(kind, name)
+def _client(node, kind, name):
+    """One client per service and node, kept on the node (not one per call, which piles up)."""
+    clients = node.__dict__.setdefault("_prompter_clients", {})
+    if name not in clients:
+        clients[name] = ActionClient(node, kind, name) if kind is FollowInstruction else node.create_client(kind, name)
+    return clients[name]
+
+
+def call(node, kind, name, request, timeout=30.0, cancel=None, watch=None):
+    client = _client(node, kind, name)
     if not client.wait_for_service(timeout_sec=timeout):
         raise TimeoutError(f"service {name} not available after {timeout:.0f} s")
-    return wait(client.call_async(request), timeout, name)
+    return wait(client.call_async(request), timeout, name, cancel, watch)
 
 
 def run_episode(node, episode_id: str, instructions: str = "goal", episode_timeout: float = 900.0,
-                picture: str = "") -> dict:
-    """Reset, follow, evaluate one episode on a running graph; returns the episode's record."""
+                picture: str = "", cancel: Optional[threading.Event] = None,
+                watch: Optional[Callable[[], Optional[str]]] = None) -> dict:
+    """Reset, follow, evaluate one episode on a running graph; returns the episode's record.
+    Setting ``cancel`` interrupts it (raises :class:`Cancelled`); ``watch()`` returning a reason
+    (a node died) ends it at once with a RuntimeError."""
     t0 = time.monotonic()
     # the map first: the sim's reset publishes the episode's first frame, which the map must keep
-    if not call(node, Trigger, "semantic_map/reset", Trigger.Request()).success:
+    if not call(node, Trigger, "semantic_map/reset", Trigger.Request(), cancel=cancel, watch=watch).success:
         raise RuntimeError("semantic_map/reset failed")
-    reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=episode_id), 120.0)
+    reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=episode_id), 120.0,
+                 cancel, watch)
     if not reset.success:
         raise RuntimeError(f"reset {episode_id}: {reset.message}")
     text = reset.instruction
     if instructions == "goal+steps" and reset.step_instructions:
         text = " ".join([text] + list(reset.step_instructions))
-    action = ActionClient(node, FollowInstruction, "follow_instruction")
+    action = _client(node, FollowInstruction, "follow_instruction")
     if not action.wait_for_server(timeout_sec=30):
         raise TimeoutError("follow_instruction action server not available")
     t_follow = time.monotonic()
-    handle = wait(action.send_goal_async(FollowInstruction.Goal(instruction=text, episode_id=episode_id)), 30, "goal")
+    handle = wait(action.send_goal_async(FollowInstruction.Goal(instruction=text, episode_id=episode_id)), 30, "goal",
+                  cancel, watch)
     if not handle.accepted:
         raise RuntimeError("follow_instruction goal rejected")
-    result = wait(handle.get_result_async(), episode_timeout, "follow_instruction").result
+    try:
+        result = wait(handle.get_result_async(), episode_timeout, "follow_instruction", cancel, watch).result
+    except Cancelled:
+        handle.cancel_goal_async()
+        raise
     follow_s = time.monotonic() - t_follow
-    ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request())
+    ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request(), cancel=cancel, watch=watch)
     if picture:
-        call(node, Trigger, "semantic_map/save_png", Trigger.Request())
+        call(node, Trigger, "semantic_map/save_png", Trigger.Request(), cancel=cancel, watch=watch)
     return {"episode": episode_id, "instruction": text, "success": bool(ev.goal_satisfied),
             "conditions_met": ev.conditions_met, "conditions_total": ev.conditions_total,
             "steps": ev.steps, "expert_steps": ev.expert_steps, "failed_actions": ev.failed_actions,
@@ -108,7 +141,8 @@ def main(argv=None) -> int:
     try:
         if graph:
             graph.wait_up(node)
-        record = run_episode(node, args.episode, sets.get("instructions", "goal"), args.timeout, args.picture)
+        record = run_episode(node, args.episode, sets.get("instructions", "goal"), args.timeout, args.picture,
+                             watch=graph.dead if graph else None)
         print(f"controller: {record['reason']}; {record['steps'] / max(record['follow_s'], 1e-9):.1f} agent steps/s")
         print(episode_line(record))
     except (TimeoutError, RuntimeError) as e:

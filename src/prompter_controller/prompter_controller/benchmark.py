@@ -1,0 +1,235 @@
+"""``prompter-benchmark``: episodes through the real node graph, the paper's metrics at the end.
+
+Each worker owns one graph (the six nodes as processes) in its own ROS_DOMAIN_ID and a client
+node in the same domain; episodes are handed out in the set's listed order.  Every finished
+episode is appended to ``OUT/episodes.jsonl`` at once (``--resume`` skips those), a node that
+died marks its episode as an error with the reason and its graph is restarted, and the run
+ends with ``OUT/summary.json``, ``OUT/report.md`` and the line
+``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import queue
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import List, Optional
+
+import rclpy
+from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
+from prompter_sim_bridge import episodes, metrics
+
+from .run_episode import Cancelled, call, run_episode
+
+DOMAIN_BASE = 100          # worker k runs in ROS_DOMAIN_ID base + k (the test suite uses 20..99)
+
+
+class Results:
+    """``episodes.jsonl``: one line per finished episode, flushed as it is written."""
+
+    def __init__(self, out: Path, resume: bool):
+        self.path = out / "episodes.jsonl"
+        self.lock = threading.Lock()
+        self.records: List[dict] = []
+        if self.path.exists():
+            if not resume:
+                raise FileExistsError(f"{self.path} exists: pass --resume to continue that run, or another --out")
+            for n, text in enumerate(self.path.read_text().splitlines(), 1):
+                if text.strip():
+                    try:
+                        self.records.append(json.loads(text))
+                    except json.JSONDecodeError:      # a line cut by a crash mid-write: that episode reruns
+                        print(f"prompter-benchmark: {self.path}:{n}: unreadable line skipped", file=sys.stderr)
+        self.done = {r["episode"] for r in self.records}
+
+    def add(self, record: dict) -> None:
+        with self.lock:
+            with open(self.path, "a") as f:
+                f.write(json.dumps(record) + "\n")
+            self.records.append(record)
+            self.done.add(record["episode"])
+
+
+class Worker(threading.Thread):
+    def __init__(self, k: int, parameters: dict, todo: "queue.Queue[str]", results: Results, args, bar, stop):
+        super().__init__(name=f"worker-{k}", daemon=True)
+        self.k, self.parameters, self.todo, self.results, self.args, self.bar, self.stop = \
+            k, parameters, todo, results, args, bar, stop
+        self.graph: Optional[Graph] = None
+        self.current: Optional[str] = None        # the episode in flight
+        self.failure: Optional[str] = None
+
+    def run(self):
+        domain = self.args.domain_base + self.k
+        ctx = Context()
+        # Ctrl-C belongs to the main thread (it stops the run), not to rclpy's handler.
+        rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node(f"prompter_benchmark_{self.k}", context=ctx)
+        executor = MultiThreadedExecutor(num_threads=2, context=ctx)
+        executor.add_node(node)
+        threading.Thread(target=executor.spin, daemon=True).start()
+        logs = Path(self.args.out) / "logs" / f"worker-{self.k}"
+        logs.mkdir(parents=True, exist_ok=True)
+        try:
+            while not self.stop.is_set():
+                try:
+                    eid = self.todo.get_nowait()
+                except queue.Empty:
+                    return
+                if self.graph is None:
+                    self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
+                    self.graph.wait_up(node, timeout=120.0)
+                self.current = eid
+                try:
+                    record = run_episode(node, eid, self.args.instructions, self.args.timeout, cancel=self.stop,
+                                         watch=self.graph.dead)
+                except Cancelled:
+                    return                             # interrupted, not failed: it reruns on --resume
+                except (TimeoutError, RuntimeError) as e:
+                    dead = self.graph.dead()
+                    record = {"episode": eid, "success": False, "conditions_met": 0, "conditions_total": 0,
+                              "steps": 0, "expert_steps": 0, "failed_actions": 0,
+                              "error": f"{e}" + (f" ({dead})" if dead and dead not in str(e) else "")}
+                    self.graph.stop()                  # a fresh graph for the next episode
+                    self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
+                    self.graph.wait_up(node, timeout=120.0)
+                    record.update(_totals(node, eid, self.stop))
+                record.update(worker=self.k, task_type=metrics.task_type(record))
+                self.results.add(record)
+                self.bar.update(1)
+                s = metrics.summarize(self.results.records)
+                self.bar.set_postfix_str(f"SR {s['SR']:.1f}%")
+        except Exception as e:                         # a graph that cannot start: say why, stop the run
+            self.failure = f"worker {self.k}: {type(e).__name__}: {e}"
+            self.stop.set()
+        finally:
+            if self.graph is not None:
+                self.graph.stop()
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+
+
+def _totals(node, eid: str, cancel) -> dict:
+    """An errored episode's goal conditions and L*, from the fresh graph's sim (so that it counts
+    in GC and the PLW weights as an episode with nothing done)."""
+    try:
+        reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=eid), 120.0, cancel)
+        if not reset.success:
+            return {}
+        ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request(), cancel=cancel)
+        return {"conditions_total": ev.conditions_total, "expert_steps": ev.expert_steps}
+    except (TimeoutError, RuntimeError):
+        return {}
+
+
+def report(records: List[dict], config: dict) -> str:
+    """``report.md``: the paper's table, per task type, and what ended the failed episodes."""
+    overall, per_type = metrics.summarize(records), metrics.by_task_type(records)
+    rows = ["| | SR | GC | PLWSR | PLWGC | episodes |", "|---|---|---|---|---|---|"]
+    for name, s in [("all", overall)] + list(per_type.items()):
+        rows.append(f"| {name} | " + " | ".join(f"{s[m]:.2f}" for m in metrics.METRICS) + f" | {s['n']} |")
+    ends: dict = {}
+    for r in records:
+        if not r.get("success"):
+            why = r.get("error") or r.get("reason") or "unknown"
+            ends[why] = ends.get(why, 0) + 1
+    lines = ["# Benchmark", "", "Configuration: `" + json.dumps(config, sort_keys=True) + "`", "", *rows, "",
+             "## How the failed episodes ended", "", "| count | ended with |", "|---|---|"]
+    lines += [f"| {n} | {why} |" for why, n in sorted(ends.items(), key=lambda kv: -kv[1])]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="prompter-benchmark", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
+    ap.add_argument("--alfred-root", default="")
+    ap.add_argument("--split", default=None, help="episode set: ALFRED split, or procedural rooms|houses")
+    ap.add_argument("--episodes", type=int, default=None, help="the first N episodes of the set, in its order")
+    ap.add_argument("--ids", default=None, help="a file of episode ids, one per line (instead of --episodes)")
+    ap.add_argument("--profile", default=None, help="robot profile (same as --set profile=...)")
+    ap.add_argument("--params", default=None, help="ROS parameter file for the nodes")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="run-level switch")
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--out", default="benchmark_out")
+    ap.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds one episode may take at most")
+    ap.add_argument("--domain-base", type=int, default=int(os.environ.get("PROMPTER_DOMAIN_BASE", DOMAIN_BASE)),
+                    help="worker k runs in ROS_DOMAIN_ID BASE+k (default 100, or $PROMPTER_DOMAIN_BASE)")
+    args = ap.parse_args(argv)
+    try:
+        sets = parse_sets(args.set + ([f"profile={args.profile}"] if args.profile else []))
+    except SwitchError as e:
+        ap.error(str(e))
+    args.instructions = sets.get("instructions", "goal")
+    split = args.split or ("valid_seen" if args.scenes == "alfred" else "rooms")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        if args.ids:
+            ids = [t.strip() for t in Path(args.ids).read_text().splitlines() if t.strip()]
+        else:
+            source = episodes.make_source(args.scenes, args.alfred_root or None)
+            ids = episodes.episode_ids(source, split, args.episodes)
+        results = Results(out, args.resume)
+    except (episodes.EpisodeError, OSError) as e:
+        print(f"prompter-benchmark: {e}", file=sys.stderr)
+        return 2
+    config = {"scenes": args.scenes, "split": split, "sets": sets, "params": args.params, "episodes": len(ids)}
+    root = os.path.abspath(args.alfred_root) if args.alfred_root else ""
+    extra = {"sim_bridge": {"scenes": args.scenes, "alfred_root": root}}
+    parameters = node_parameters(args.params, sets, extra)
+    todo: "queue.Queue[str]" = queue.Queue()
+    for eid in ids:
+        if eid not in results.done:
+            todo.put(eid)
+    from tqdm import tqdm
+    stop = threading.Event()
+    bar = tqdm(total=len(ids), initial=len(ids) - todo.qsize(), desc="episodes", unit="ep", file=sys.stderr)
+    workers = [Worker(k, parameters, todo, results, args, bar, stop) for k in range(max(1, args.workers))]
+    t0 = time.monotonic()
+    code = 0
+    try:
+        for w in workers:
+            w.start()
+        while any(w.is_alive() for w in workers):
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        stop.set()
+        code = 130
+        for w in workers:
+            w.join(timeout=30.0)
+    bar.close()
+    failures = [w.failure for w in workers if w.failure]
+    if failures:
+        print("prompter-benchmark: " + "; ".join(failures), file=sys.stderr)
+        code = code or 1
+    records = [r for r in results.records if r["episode"] in set(ids)]
+    summary = {"config": config, "overall": metrics.summarize(records), "by_task_type": metrics.by_task_type(records),
+               "steps_per_s": _steps_per_s(records), "wall_s": time.monotonic() - t0}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out / "report.md").write_text(report(records, config))
+    print(report(records, config).split("## How")[0].strip().split("\n", 4)[-1])
+    print(f"agent steps/s per worker: {summary['steps_per_s']:.1f}")
+    if code == 130:
+        print(f"interrupted: {len(records)}/{len(ids)} episodes done; rerun with --resume to finish", file=sys.stderr)
+    print(metrics.line(summary["overall"]))
+    return code
+
+
+def _steps_per_s(records: List[dict]) -> float:
+    follow = sum(r.get("follow_s", 0.0) for r in records)
+    return sum(r.get("steps", 0) for r in records) / follow if follow > 0 else 0.0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""prompter-benchmark: episodes through the real graph, results written as they finish, resumable."""
+import json
+import os
+
+import pytest
+
+from prompter_controller import benchmark
+
+IDS = ["procedural/room/pick_and_place_simple/1", "procedural/room/look_at_obj_in_light/0"]
+
+
+def _args(tmp_path, *more):
+    ids = tmp_path / "ids.txt"
+    ids.write_text("\n".join(IDS) + "\n")
+    return ["--ids", str(ids), "--out", str(tmp_path / "out"), "--domain-base", os.environ["ROS_DOMAIN_ID"], *more]
+
+
+@pytest.mark.graph
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_benchmark_writes_every_episode_once_and_resumes(tmp_path, capsys):
+    assert benchmark.main(_args(tmp_path)) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    lines = (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()
+    records = [json.loads(t) for t in lines]
+    assert [r["episode"] for r in records] == IDS
+    assert all(r["success"] and r["conditions_met"] == r["conditions_total"] > 0 for r in records), records
+    assert out[-1].startswith("SR 100.00 GC 100.00 PLWSR ") and out[-1].endswith("(2 episodes)")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["overall"]["n"] == 2
+    assert set(summary["by_task_type"]) == {"pick_and_place_simple", "look_at_obj_in_light"}
+    assert "| all | 100.00 | 100.00 |" in (tmp_path / "out" / "report.md").read_text()
+    # Run again without --resume: refused, nothing lost; with --resume: nothing to do, nothing duplicated.
+    assert benchmark.main(_args(tmp_path)) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert benchmark.main(_args(tmp_path, "--resume")) == 0
+    assert (tmp_path / "out" / "episodes.jsonl").read_text().splitlines() == lines
+
+
+def test_resume_skips_a_line_cut_by_a_crash(tmp_path, capsys):
+    (tmp_path / "episodes.jsonl").write_text(json.dumps({"episode": IDS[0], "success": True}) + '\n{"episode": "x", "succ')
+    results = benchmark.Results(tmp_path, resume=True)
+    assert results.done == {IDS[0]}
+    assert "unreadable line skipped" in capsys.readouterr().err
+
+
+class _Bar:
+    def update(self, n):
+        pass
+
+    def set_postfix_str(self, s):
+        pass
+
+
+@pytest.mark.graph
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_a_killed_controller_marks_its_episode_and_the_run_goes_on(tmp_path):
+    import argparse
+    import queue
+    import threading
+    import time
+
+    from prompter_common.launch import node_parameters
+    long_one = "procedural/room/pick_two_obj_and_place/0"
+    args = argparse.Namespace(out=str(tmp_path), instructions="goal", timeout=120.0,
+                              domain_base=int(os.environ["ROS_DOMAIN_ID"]))
+    todo = queue.Queue()
+    for eid in (long_one, IDS[0]):
+        todo.put(eid)
+    results = benchmark.Results(tmp_path, resume=False)
+    worker = benchmark.Worker(0, node_parameters(None, {}, {"sim_bridge": {"scenes": "procedural"}}), todo, results,
+                              args, _Bar(), threading.Event())
+    worker.start()
+    deadline = time.monotonic() + 120
+    while worker.current != long_one and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(3.0)                                  # reset done, the controller is following
+    worker.graph.procs["controller"].kill()
+    worker.join(timeout=240)
+    assert not worker.is_alive() and worker.failure is None
+    first, second = results.records
+    assert first["episode"] == long_one and not first["success"]
+    assert "controller exited" in first["error"] and first["conditions_total"] > 0 and first["expert_steps"] > 0
+    assert second["episode"] == IDS[0] and second["success"]     # on the restarted graph
