@@ -83,3 +83,34 @@ def test_a_killed_controller_marks_its_episode_and_the_run_goes_on(tmp_path):
     assert first["episode"] == long_one and not first["success"]
     assert "controller exited" in first["error"] and first["conditions_total"] > 0 and first["expert_steps"] > 0
     assert second["episode"] == IDS[0] and second["success"]     # on the restarted graph
+
+
+@pytest.mark.graph
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_interrupted_then_resumed_has_every_episode_exactly_once(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    ids = tmp_path / "ids.txt"
+    ids.write_text("\n".join(IDS + ["procedural/room/pick_and_place_simple/0"]) + "\n")
+    cmd = [sys.executable, "-m", "prompter_controller.benchmark", "--ids", str(ids), "--out", str(tmp_path / "out"),
+           "--domain-base", os.environ["ROS_DOMAIN_ID"]]
+    # started the way a script backgrounds it (SIGINT ignored): a plain kill still stops it cleanly
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    results = tmp_path / "out" / "episodes.jsonl"
+    deadline = time.monotonic() + 150
+    while not (results.exists() and results.read_text().strip()) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err[-2000:]
+    assert "--resume" in err
+    done = len(results.read_text().splitlines())
+    assert 1 <= done < 3
+    resumed = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=200)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    episodes = [json.loads(t)["episode"] for t in results.read_text().splitlines()]
+    assert sorted(episodes) == sorted(IDS + ["procedural/room/pick_and_place_simple/0"])

@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import queue
+import signal
 import sys
 import threading
 import time
@@ -198,6 +199,10 @@ def main(argv=None) -> int:
     workers = [Worker(k, parameters, todo, results, args, bar, stop) for k in range(max(1, args.workers))]
     t0 = time.monotonic()
     code = 0
+    # Ctrl-C and a plain kill both stop the run cleanly (graphs stopped, results kept), also when
+    # started in the background, where a shell leaves SIGINT ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         for w in workers:
             w.start()
@@ -224,6 +229,10 @@ def main(argv=None) -> int:
         print(f"interrupted: {len(records)}/{len(ids)} episodes done; rerun with --resume to finish", file=sys.stderr)
     print(metrics.line(summary["overall"]))
     return code
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def _steps_per_s(records: List[dict]) -> float:

@@ -23,7 +23,8 @@ from .scene import Receptacle, SceneObject
 RES = 0.01           # raster cell, m
 SHELF_GAP = 0.25     # an occupant resting this far above the surface is on another shelf, m
 SLACK = 0.01         # occupants are drawn this much smaller: our per-class sizes are approximations, m
-CANDIDATES = 48      # spots per orientation tried for a clear view, nearest the middle of the view first
+CANDIDATES = 48      # spots per orientation tried for a clear view, nearest the middle of the view first,
+SPREAD = 160         # then this many more spread over the rest of the surface
 PILES = ("GarbageCan", "LaundryHamper")   # bins: things go in on top of what is already there
 
 
@@ -185,7 +186,11 @@ def _spot_at(world, r: Receptacle, held: SceneObject, s, z: float) -> List[Tuple
         if not inside.any():                     # narrower than the object: it may overhang the middle
             inside[nv // 2, nu // 2] = 1
         free = np.flatnonzero(inside.astype(bool) & ~cv2.dilate(occ, k).astype(bool))
-        free = free[np.argsort(dist.flat[free], kind="stable")][:CANDIDATES]
+        free = free[np.argsort(dist.flat[free], kind="stable")]
+        if len(free) > CANDIDATES:   # the nearest ones, then a spread of the rest (a basin's far side)
+            rest = free[CANDIDATES:]
+            spread = np.linspace(0, len(rest) - 1, min(len(rest), SPREAD)).astype(int)
+            free = np.concatenate([free[:CANDIDATES], rest[spread]])
         cands += [(float(dist.flat[i]), float(mx.flat[i]), float(my.flat[i]), held.yaw + turn) for i in free]
     cands.sort(key=lambda q: q[0])
     return [(x, y, z, math.remainder(yaw, 2 * math.pi)) for _, x, y, yaw in cands]
