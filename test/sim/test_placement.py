@@ -66,6 +66,22 @@ def test_a_knife_fits_beside_a_spoon_on_a_narrow_table(world):
     assert world.built.id_of["Knife_0"] in res.observation.labels   # and in view
 
 
+def _put_from_table(world, recep, occupants, cls, view):
+    """Pick ``cls`` up from a side table, then put it into ``recep`` seen from ``view``."""
+    obj = SceneObject(f"{cls}_0", cls, 1.2, 2.6, 0.9, parent="Table_0")
+    scene = _scene(recep, occupants + [obj])
+    scene.receptacles.append(Receptacle("Table_0", "SideTable", 1.2, 2.6, size=(0.3, 0.3, 0.86)))
+    world.reset(scene)
+    assert world.teleport(1.2, 2.1, math.pi / 2, 45.0) is not None
+    _hold(world, obj.id)
+    world.teleport(*view)
+    res = world.step("PutObject", world.mask_of(recep.id))
+    assert res.success, res.message
+    placed = world.scene.object(obj.id)
+    assert placed.parent == recep.id
+    return placed, res
+
+
 def test_a_full_fridge_floor_sends_the_object_to_a_shelf_in_view(world):
     fridge = Receptacle("Fridge_0", "Fridge", 2.4, 2.0, yaw=math.pi, is_open=True)
     s = builder.surface(fridge)
@@ -73,18 +89,7 @@ def test_a_full_fridge_floor_sends_the_object_to_a_shelf_in_view(world):
     heads = [_rest_on(fridge, f"Lettuce_{k}", "Lettuce", du, dv)
              for k, (du, dv) in enumerate((du, dv) for du in (-0.21, -0.07, 0.07, 0.21)
                                           for dv in (-0.26, -0.13, 0.0, 0.13, 0.26))]
-    apple = SceneObject("Apple_0", "Apple", 1.2, 2.6, 0.9, parent="Table_0")
-    table = Receptacle("Table_0", "SideTable", 1.2, 2.6, size=(0.3, 0.3, 0.86))
-    scene = _scene(fridge, heads + [apple])
-    scene.receptacles.append(table)
-    world.reset(scene)
-    assert world.teleport(1.2, 2.1, math.pi / 2, 45.0) is not None
-    _hold(world, "Apple_0")
-    world.teleport(1.3, 2.0, 0.0, 30.0)
-    res = world.step("PutObject", world.mask_of("Fridge_0"))
-    assert res.success, res.message
-    placed = world.scene.object("Apple_0")
-    assert placed.parent == "Fridge_0"
+    placed, res = _put_from_table(world, fridge, heads, "Apple", (1.3, 2.0, 0.0, 30.0))
     assert abs(placed.z - builder.object_half_height("Apple") - s.z) > 0.2     # not on the full floor
     assert world.built.id_of["Apple_0"] in res.observation.labels
 
@@ -94,18 +99,7 @@ def test_a_full_bin_takes_the_object_on_top_of_its_contents(world):
     s = builder.surface(can)
     trash = [_rest_on(can, f"Apple_{k}", "Apple", du, dv) for k, (du, dv) in
              enumerate((du, dv) for du in (-0.04, 0.04) for dv in (-0.04, 0.04))]
-    tomato = SceneObject("Tomato_0", "Tomato", 1.2, 2.6, 0.9, parent="Table_0")
-    table = Receptacle("Table_0", "SideTable", 1.2, 2.6, size=(0.3, 0.3, 0.86))
-    scene = _scene(can, trash + [tomato])
-    scene.receptacles.append(table)
-    world.reset(scene)
-    assert world.teleport(1.2, 2.1, math.pi / 2, 45.0) is not None
-    _hold(world, "Tomato_0")
-    world.teleport(1.4, 2.0, 0.0, 60.0)
-    res = world.step("PutObject", world.mask_of("GarbageCan_0"))
-    assert res.success, res.message
-    placed = world.scene.object("Tomato_0")
-    assert placed.parent == "GarbageCan_0"
+    placed, _ = _put_from_table(world, can, trash, "Tomato", (1.4, 2.0, 0.0, 60.0))
     assert placed.z - builder.object_half_height("Tomato") >= s.z + 0.08 - 1e-6   # on the apples
 
 
