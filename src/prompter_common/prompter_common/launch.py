@@ -24,7 +24,8 @@ NODES = (("prompter_sim_bridge", "sim_bridge"), ("prompter_perception", "languag
 
 # switch -> (node that reads it, parameter name, allowed values or None for free values)
 SWITCHES = {
-    "vision": ("vision", "mode", ("gt",)),
+    "vision": ("vision", "mode", ("gt", "noisy")),
+    "noise_strength": ("vision", "noise_strength", None),
     "language": ("language", "mode", ("oracle",)),
     "search": ("controller", "search", ("llm", "uniform", "random")),
     "inflation_radius": ("controller", "inflation_radius", None),
@@ -33,6 +34,11 @@ SWITCHES = {
     "profile": ("*", "profile", None),
     "instructions": ("runner", "instructions", ("goal", "goal+steps")),
 }
+
+
+# numeric switches: (lowest, highest, what the error message asks for)
+RANGES = {"inflation_radius": (0.0, float("inf"), "metres >= 0"),
+          "noise_strength": (0.0, 1.0, "a number from 0 to 1")}
 
 
 class SwitchError(ValueError):
@@ -51,12 +57,13 @@ def parse_sets(items: List[str]) -> Dict[str, str]:
         allowed = SWITCHES[key][2]
         if allowed and value not in allowed:
             raise SwitchError(f"--set {key}={value}: expected one of {', '.join(allowed)}")
-        if key == "inflation_radius":
+        if key in RANGES:
+            lo, hi, what = RANGES[key]
             try:
-                if float(value) < 0:
+                if not lo <= float(value) <= hi:
                     raise ValueError
             except ValueError:
-                raise SwitchError(f"--set inflation_radius={value}: expected metres >= 0") from None
+                raise SwitchError(f"--set {key}={value}: expected {what}") from None
         out[key] = value
     return out
 
@@ -70,7 +77,7 @@ def node_parameters(params_file: Optional[str], sets: Dict[str, str], extra: Dic
         if node == "runner":
             continue
         section = "/**" if node == "*" else f"/{node}"
-        typed = float(value) if key == "inflation_radius" else value
+        typed = float(value) if key in RANGES else value
         data.setdefault(section, {}).setdefault("ros__parameters", {})[name] = typed
     for node, values in (extra or {}).items():
         data.setdefault(f"/{node}", {}).setdefault("ros__parameters", {}).update(values)

@@ -1,32 +1,78 @@
 """vision: turns camera frames into the perception outputs the map and controller read.
 
 Mode ``gt`` passes the simulator's depth and instance ids through with their labels (the
-paper's "+ gt vision").  Each output keeps its input's header, so consumers can pair them.
+paper's "+ gt vision").  Mode ``noisy`` degrades them with the seeded error model of
+``noisy.py`` (parameter ``noise_strength``, 0 to 1): the three inputs of one frame are paired by
+their header stamp and the three outputs published together.  Each output keeps its input's
+header, so consumers can pair them.
 """
 from __future__ import annotations
 
 import sys
+from collections import OrderedDict
 
-from prompter_interfaces.msg import InstanceLabels
+from prompter_interfaces.msg import InstanceLabel, InstanceLabels
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
-from prompter_common.node_support import FRAMES, choice, main_for
+from prompter_common.conversions import ImageError, from_image, to_image
+from prompter_common.node_support import FRAMES, ConfigError, choice, declare, main_for
 
-MODES = ("gt",)
+from .noisy import NoiseModel
+
+MODES = ("gt", "noisy")
+PENDING = 8          # frames waiting for their other parts; older ones are dropped
 
 
 class VisionNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("vision", **node_kwargs)
         self.mode = choice(self, "mode", "gt", MODES, "Perception source.")
-        pub_depth = self.create_publisher(Image, "perception/depth/image_raw", FRAMES)
-        pub_inst = self.create_publisher(Image, "perception/instances/image_raw", FRAMES)
-        pub_labels = self.create_publisher(InstanceLabels, "perception/instances/labels", FRAMES)
-        self.create_subscription(Image, "camera/depth/image_raw", pub_depth.publish, FRAMES)
-        self.create_subscription(Image, "camera/instances/image_raw", pub_inst.publish, FRAMES)
-        self.create_subscription(InstanceLabels, "camera/instances/labels", pub_labels.publish, FRAMES)
+        strength = declare(self, "noise_strength", 0.5, "mode noisy: error strength, 0 (none) to 1.", read_only=True)
+        seed = declare(self, "noise_seed", 0, "mode noisy: seed of the error model.", read_only=True)
+        self.pub_depth = self.create_publisher(Image, "perception/depth/image_raw", FRAMES)
+        self.pub_inst = self.create_publisher(Image, "perception/instances/image_raw", FRAMES)
+        self.pub_labels = self.create_publisher(InstanceLabels, "perception/instances/labels", FRAMES)
+        if self.mode == "gt":
+            self.create_subscription(Image, "camera/depth/image_raw", self.pub_depth.publish, FRAMES)
+            self.create_subscription(Image, "camera/instances/image_raw", self.pub_inst.publish, FRAMES)
+            self.create_subscription(InstanceLabels, "camera/instances/labels", self.pub_labels.publish, FRAMES)
+        else:
+            try:
+                self.model = NoiseModel(float(strength), int(seed))
+            except ValueError as e:
+                raise ConfigError(f"parameter noise_strength: {e}") from None
+            self.pending: "OrderedDict[tuple, dict]" = OrderedDict()
+            for topic, kind, key in (("camera/depth/image_raw", Image, "depth"),
+                                     ("camera/instances/image_raw", Image, "inst"),
+                                     ("camera/instances/labels", InstanceLabels, "labels")):
+                self.create_subscription(kind, topic, lambda msg, key=key: self._part(key, msg), FRAMES)
         self.get_logger().info(f"vision up, mode {self.mode}")
+
+    def _part(self, key: str, msg):
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        parts = self.pending.setdefault(stamp, {})
+        parts[key] = msg
+        while len(self.pending) > PENDING:
+            self.pending.popitem(last=False)
+        if len(parts) == 3:
+            del self.pending[stamp]
+            self._degrade(parts)
+
+    def _degrade(self, parts: dict):
+        try:
+            depth = from_image(parts["depth"], "32FC1")
+            inst = from_image(parts["inst"], "32SC1", shape=depth.shape)
+        except ImageError as e:
+            self.get_logger().error(f"frame dropped: {e}")
+            return
+        labels = {lab.id: lab.class_name for lab in parts["labels"].labels}
+        depth, inst, labels = self.model.apply(depth, inst, labels)
+        self.pub_depth.publish(to_image(depth, "32FC1", parts["depth"].header))
+        self.pub_inst.publish(to_image(inst, "32SC1", parts["inst"].header))
+        out = InstanceLabels(header=parts["labels"].header)
+        out.labels = [InstanceLabel(id=int(i), class_name=c, score=1.0) for i, c in sorted(labels.items())]
+        self.pub_labels.publish(out)
 
 
 def main(args=None):

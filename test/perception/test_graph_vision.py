@@ -1,0 +1,47 @@
+"""The real sim_bridge and vision nodes over DDS: noisy vision degrades each frame, stamps kept."""
+import numpy as np
+import pytest
+from helpers import call, wait_for
+from prompter_interfaces.msg import InstanceLabels
+from prompter_interfaces.srv import ExecuteAction, ResetEpisode
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Image
+
+from prompter_common.conversions import from_image
+from prompter_common.node_support import FRAMES
+from prompter_perception.vision_node import VisionNode
+from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
+
+pytestmark = pytest.mark.graph
+
+
+def test_noisy_vision_degrades_each_frame_and_keeps_its_stamp(graph):
+    graph.add(SimBridgeNode)
+    graph.add(VisionNode, parameter_overrides=[Parameter("mode", value="noisy"),
+                                               Parameter("noise_strength", value=1.0)])
+    client = graph.client_node()
+    got = {"camera": {}, "perception": {}, "labels": {}, "perception_inst": {}}
+    stamp = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)   # noqa: E731
+    client.create_subscription(Image, "camera/depth/image_raw",
+                               lambda m: got["camera"].__setitem__(stamp(m), m), FRAMES)
+    client.create_subscription(Image, "perception/depth/image_raw",
+                               lambda m: got["perception"].__setitem__(stamp(m), m), FRAMES)
+    client.create_subscription(Image, "perception/instances/image_raw",
+                               lambda m: got["perception_inst"].__setitem__(stamp(m), m), FRAMES)
+    client.create_subscription(InstanceLabels, "perception/instances/labels",
+                               lambda m: got["labels"].__setitem__(stamp(m), m), FRAMES)
+    reset = client.create_client(ResetEpisode, "sim/reset_episode")
+    act = client.create_client(ExecuteAction, "sim/execute_action")
+    assert call(reset, ResetEpisode.Request(episode_id="procedural/Kitchen/0"), timeout=30).success
+    for _ in range(3):
+        assert call(act, ExecuteAction.Request(action="RotateLeft")).success
+    both = lambda: [s for s in got["perception"] if s in got["camera"] and s in got["labels"]  # noqa: E731
+                    and s in got["perception_inst"]]
+    wait_for(lambda: len(both()) >= 2, timeout=15)
+    for s in both():
+        truth = from_image(got["camera"][s], "32FC1")
+        noisy = from_image(got["perception"][s], "32FC1")
+        valid = truth > 0
+        assert noisy.shape == truth.shape and np.abs(noisy - truth)[valid].mean() > 1e-3
+        ids = set(np.unique(from_image(got["perception_inst"][s], "32SC1")).tolist()) - {0}
+        assert ids == {lab.id for lab in got["labels"][s].labels}      # labels and image agree
