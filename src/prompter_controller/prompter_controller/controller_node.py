@@ -106,9 +106,9 @@ class ControllerNode(Node):
                     return parts, self.map_msg
                 self.lock.wait(0.05)
             parts = self.parts.get(stamp, {})
-            if len(parts) < 5 or self.info is None:
+            if len(parts) < 5 or self.info is None or self.map_msg is None:   # a map, if an older one
                 raise ServiceTimeout(f"no complete frame for stamp {stamp} within {self.frame_timeout:.1f} s "
-                                     f"(have {sorted(parts)})")
+                                     f"(have {sorted(parts)}{', no map yet' if self.map_msg is None else ''})")
             return parts, self.map_msg
 
     def observation(self, stamp: Optional[int], tries: int = 3):
@@ -163,7 +163,11 @@ class ControllerNode(Node):
         except (ServiceTimeout, RuntimeError, ConfigError) as e:
             result.success, result.reason = False, str(e)
         self.status("succeeded" if result.success else "gave_up", message=result.reason)
-        (self.get_logger().info if result.success else self.get_logger().warn)(f"episode over: {result.reason}")
+        # one call site per severity: rclpy refuses a site whose severity changes between calls
+        if result.success:
+            self.get_logger().info(f"episode over: {result.reason}")
+        else:
+            self.get_logger().warn(f"episode over: {result.reason}")
         handle.succeed() if result.success else handle.abort()
         return result
 
