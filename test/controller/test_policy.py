@@ -50,3 +50,26 @@ def test_re_pickup_episodes_succeed(eid):
     from prompter_sim_bridge.episodes import ProceduralSource
     rec = run(ProceduralSource().load(eid), load_profile("alfred_agent"), PolicyParams(), max_steps=400)
     assert rec["success"], rec
+
+
+def test_a_container_this_robot_opened_is_not_opened_again():
+    # Opening an open cabinet is a failed action in ALFRED's rules (ten end the episode): the
+    # policy remembers what it opened and moves on instead.
+    from prompter_common.camera import Intrinsics, optical_rotation
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Frame
+    prof = load_profile("alfred_agent")
+    cam = prof.camera
+    policy = Policy(prof, PolicyParams())
+    policy.reset([("Cabinet", "OpenObject"), ("Apple", "PickupObject")])
+    policy.pending = []
+    policy.opened.add(5)
+    depth = np.full((cam.height_px, cam.width), 0.8, np.float32)
+    inst = np.zeros((cam.height_px, cam.width), np.int32)
+    inst[100:250, 80:220] = 5                                   # the open cabinet fills the view
+    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 30.0),
+                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 30.0)
+    decision = policy.decide(frame, view((-1.0, -1.0)))
+    assert policy.k == 1                                        # the cabinet's subtask is done
+    assert decision is None or decision.action != "OpenObject"
+    assert "Cabinet" not in policy.reason                       # (an empty map: the apple is not found)

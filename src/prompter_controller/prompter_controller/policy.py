@@ -193,6 +193,7 @@ class Policy:
         self.stand_planner = ""
         self.retries, self.offset_extra = 0, 0.0
         self.placed: set = set()               # instances already put in the final receptacle
+        self.opened: set = set()               # instances this robot opened and has not closed
         self.held: Optional[Tuple[int, str]] = None
         self.ignored: Dict[int, int] = {}      # instance -> step until which it is out of reach
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
@@ -215,6 +216,14 @@ class Policy:
         traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         self._watch_for_loops(frame, world, cls)
         chosen = self._target_in_view(frame, world, cls, action)
+        if chosen is not None and action == "OpenObject" and chosen[0] in self.opened:
+            # Open already (this robot opened it): nothing to do, and no failed action to spend.
+            if self.k == self.probe:
+                self._drop_probe()
+            else:
+                self.k += 1
+                self._new_subtask()
+            return self.decide(frame, world)
         if chosen is not None:
             self.goal, self.place = None, None
             d = self._local_adjustment(frame, world, traversable, cls, action, *chosen)
@@ -285,7 +294,11 @@ class Policy:
                 self.stash = Stash(self.held[1], self.held[0], lo, hi)
                 self.focus.append(Place(self.held[1], pts, self.p.inspect_reach_m, "stash"))
             self.held = None
-        elif action == "OpenObject" and self.k == self.probe and len(pts):
+        if action == "OpenObject":
+            self.opened.add(decision.instance)
+        elif action == "CloseObject":
+            self.opened.discard(decision.instance)
+        if action == "OpenObject" and self.k == self.probe and len(pts):
             self.probe = None
             target = next((c for c, a in self.subtasks[self.k + 1:]), None)
             if target is not None:   # look inside from close by
