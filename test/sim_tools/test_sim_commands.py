@@ -17,6 +17,20 @@ def test_sim_bench_prints_the_ratio_line():
     assert float(m.group(1)) > 0 and float(m.group(2)) > 0
 
 
+def test_sim_bench_on_alfred_scenes_defaults_to_a_valid_seen_episode_and_names_bad_ids():
+    from helpers import SHARED
+    import pytest
+    if not (SHARED / "alfred" / "json_2.1.0").is_dir():
+        pytest.skip("no ALFRED data")
+    base = [BIN / "prompter-sim-bench", "--scenes", "alfred", "--alfred-root", str(SHARED / "alfred"),
+            "--steps", "5", "--runs", "1"]
+    proc = subprocess.run(base, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].startswith("steps/s: ")
+    bad = subprocess.run(base + ["--episode", "procedural/Kitchen/0"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "unknown episode id" in bad.stderr and "Traceback" not in bad.stderr
+
+
 def test_sim_show_writes_a_picture(tmp_path):
     out = tmp_path / "scene.png"
     proc = subprocess.run([BIN / "prompter-sim-show", "--episode", "procedural/Bedroom/2", "--out", str(out)],

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 
-from prompter_common.profile import load_profile
+from prompter_common.profile import ProfileError, load_profile
 
 from . import episodes
 from .world.world import World
@@ -36,14 +37,24 @@ def measure(world: World, steps: int) -> tuple:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="prompter-sim-bench", description=__doc__)
     parser.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
-    parser.add_argument("--episode", default="procedural/Kitchen/0", help="episode whose scene is measured")
+    parser.add_argument("--episode", default=None,
+                        help="episode whose scene is measured (default: procedural/Kitchen/0, or with "
+                             "--scenes alfred the first episode of valid_seen)")
     parser.add_argument("--alfred-root", default=None)
     parser.add_argument("--steps", type=int, default=200, help="steps per run")
     parser.add_argument("--runs", type=int, default=5, help="runs; the medians are printed")
     parser.add_argument("--profile", default="alfred_agent")
     args = parser.parse_args(argv)
-    profile = load_profile(args.profile)
-    scene = episodes.make_source(args.scenes, args.alfred_root).load(args.episode)
+    try:
+        profile = load_profile(args.profile)
+        source = episodes.make_source(args.scenes, args.alfred_root)
+        if args.episode is None:
+            args.episode = "procedural/Kitchen/0" if args.scenes == "procedural" else \
+                episodes.episode_ids(source, "valid_seen", 1)[0]
+        scene = source.load(args.episode)
+    except (ProfileError, episodes.EpisodeError) as e:
+        print(f"prompter-sim-bench: {e}", file=sys.stderr)
+        return 2
     world = World(profile, max_steps=10 ** 9, max_failures=10 ** 9)
     rates = []
     for run in range(args.runs):
