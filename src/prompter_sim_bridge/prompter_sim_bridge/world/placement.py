@@ -5,8 +5,9 @@ its own footprint (an oriented rectangle, or a disc for round classes), and the 
 footprint, at its current yaw and turned a quarter, is the structuring element: a spot is free
 where that footprint fits inside the surface (erosion) and misses every occupant (dilation).
 A knife therefore fits into a drawer beside a spoon, which the circles of their longest sides
-never allowed.  Of the free spots the one nearest the middle of the view wins, so the object
-stays in view and in reach, as ALFRED's PutObject keeps it in the agent's view.
+never allowed.  Of the free spots the first one the camera sees (by ray test), nearest the
+middle of the view, wins, so the object stays in view and in reach, as ALFRED's PutObject keeps
+it in the agent's view.
 """
 from __future__ import annotations
 
@@ -23,8 +24,8 @@ from .scene import Receptacle, SceneObject
 RES = 0.01           # raster cell, m
 SHELF_GAP = 0.25     # an occupant resting this far above the surface is on another shelf, m
 SLACK = 0.01         # occupants are drawn this much smaller: our per-class sizes are approximations, m
-CANDIDATES = 48      # spots per orientation tried for a clear view, nearest the middle of the view first,
-SPREAD = 160         # then this many more spread over the rest of the surface
+CANDIDATES = 48      # spots per orientation tried for a clear view: the ones nearest the middle of the view,
+SPREAD = 160         # then this many more spread over the rest of the surface (a basin's far side)
 PILES = ("GarbageCan", "LaundryHamper")   # bins: things go in on top of what is already there
 
 
