@@ -137,7 +137,9 @@ class Graph:
     def _wired(self, node) -> bool:
         return all(node.count_subscribers(t) >= n for t, n in self.READERS.items())
 
-    def stop(self, timeout: float = 10.0):
+    def stop(self, timeout: float = 20.0):
+        """SIGTERM to every node, then SIGKILL to any still running after ``timeout`` (a node on a
+        machine loaded by other graphs can need well over 10 s to shut down)."""
         for proc in self.procs.values():
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGTERM)  # rclpy shuts down cleanly on TERM as on INT
