@@ -133,12 +133,16 @@ def _totals(node, eid: str, cancel) -> dict:
         return {}
 
 
-def report(records: List[dict], config: dict) -> str:
-    """``report.md``: the paper's table, per task type, and what ended the failed episodes."""
-    overall, per_type = metrics.summarize(records), metrics.by_task_type(records)
+def table(records: List[dict]) -> List[str]:
+    """The paper's table as markdown rows: all episodes, then one row per task type."""
     rows = ["| | SR | GC | PLWSR | PLWGC | episodes |", "|---|---|---|---|---|---|"]
-    for name, s in [("all", overall)] + list(per_type.items()):
+    for name, s in [("all", metrics.summarize(records))] + list(metrics.by_task_type(records).items()):
         rows.append(f"| {name} | " + " | ".join(f"{s[m]:.2f}" for m in metrics.METRICS) + f" | {s['n']} |")
+    return rows
+
+
+def report(records: List[dict], config: dict, rows: List[str]) -> str:
+    """``report.md``: the table, and what ended the failed episodes."""
     ends: dict = {}
     for r in records:
         if not r.get("success"):
@@ -222,8 +226,9 @@ def main(argv=None) -> int:
     summary = {"config": config, "overall": metrics.summarize(records), "by_task_type": metrics.by_task_type(records),
                "steps_per_s": _steps_per_s(records), "wall_s": time.monotonic() - t0}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    (out / "report.md").write_text(report(records, config))
-    print(report(records, config).split("## How")[0].strip().split("\n", 4)[-1])
+    rows = table(records)
+    (out / "report.md").write_text(report(records, config, rows))
+    print("\n".join(rows))
     print(f"agent steps/s per worker: {summary['steps_per_s']:.1f}")
     if code == 130:
         print(f"interrupted: {len(records)}/{len(ids)} episodes done; rerun with --resume to finish", file=sys.stderr)

@@ -16,7 +16,7 @@ from typing import Dict, List, NamedTuple, Set, Tuple
 import numpy as np
 
 from .. import episodes
-from .frames import GRID, cell
+from .frames import GRID, cell, thor_to_map
 
 # Key paths every traj_data.json must have (dots descend into dicts).
 REQUIRED = (
@@ -171,3 +171,14 @@ def expert_poses(traj: dict) -> List[Tuple[float, float, float]]:
 def expert_path(traj: dict) -> Set[Tuple[int, int]]:
     """Grid cells the expert stands on."""
     return {cell(x, z) for x, z, _ in expert_poses(traj)}
+
+
+def parse_id(oid: str) -> Tuple[str, Tuple[float, float, float]]:
+    """``Class|x|y|z[|Sub]`` -> (class, map position); a basin is named by its last part."""
+    parts = oid.split("|")
+    try:
+        x, y, z = (float(v) for v in parts[1:4])
+    except (ValueError, IndexError):
+        raise error(f"malformed ALFRED object id {oid!r}; expected Class|x|y|z") from None
+    cls = parts[4] if len(parts) > 4 and parts[4] in ("SinkBasin", "BathtubBasin") else parts[0]
+    return cls, thor_to_map(x, y, z)

@@ -12,7 +12,7 @@ from typing import Dict, List
 from ..world import builder
 from ..world.scene import Receptacle
 from . import frames
-from .data import expert_poses
+from .data import expert_poses, parse_id
 
 TWIN = 0.5                 # two cabinets overlapping by this much of the smaller one are twins
 MIN_DOOR = 0.2             # the narrowest door clear_doors makes, m
@@ -32,7 +32,7 @@ def split_twins(recs: List[Receptacle]) -> None:
                 continue
             k = 1 if abs(math.cos(a.yaw)) > 0.5 else 0       # the axis along the front (map y or x)
             lo, hi = min(fa[k], fb[k]), max(fa[k + 2], fb[k + 2])
-            ids = sorted((a, b), key=lambda r: (_id_point(r)[k], r.id))
+            ids = sorted((a, b), key=lambda r: (parse_id(r.id)[1][k], r.id))
             mid = (lo + hi) / 2
             for r, (p0, p1) in zip(ids, ((lo, mid), (mid, hi))):
                 sx, sy, sz = r.size
@@ -100,10 +100,3 @@ def swing_hits(r: Receptacle, x: float, y: float, radius: float) -> bool:
         if math.hypot(u - hu - along * du, v - hv - along * dv) < pad:
             return True
     return False
-
-
-def _id_point(r: Receptacle):
-    """Map (x, y) of the position an ALFRED id names (``Class|x|y|z``)."""
-    x, y, z = (float(v) for v in r.id.split("|")[1:4])
-    return frames.thor_to_map(x, y, z)[:2]
-

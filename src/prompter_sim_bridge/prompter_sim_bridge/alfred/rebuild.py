@@ -25,7 +25,7 @@ from prompter_common import vocabulary as V
 from ..world import builder, placement
 from ..world.scene import AgentStart, Episode, Receptacle, Room, Scene, SceneObject, Wall
 from . import doors, frames, sightlines
-from .data import AlfredRoot, FloorPlan, error
+from .data import AlfredRoot, FloorPlan, error, parse_id
 
 CLEAR = 0.205              # free cell centre -> furniture, m: the alfred_agent radius plus a hair
 FILLER = (0.10, 0.50)      # filler column: side, height (m); 0.1 side keeps a free neighbour touching-clear
@@ -35,7 +35,6 @@ SINK_MAX = 0.15            # the deepest a sink's floor lies below its rim, m
 SLAB = 0.05                # thickness of a surface that has drawers or cabinets under it, m
 CONTAINERS = ("Drawer", "Cabinet", "Fridge", "Microwave", "Safe")
 LAMPS = ("DeskLamp", "FloorLamp")
-BINS = ("GarbageCan", "LaundryHamper")
 BESIDE = ("GarbageCan", "Fridge")   # stand on the floor beside counters and tables, never under them
 BESIDE_CLEAR = 0.15        # a surface keeps this far from their id points, m
 ONTO = 0.4                 # an object this close to its surface's built part is moved onto it, m
@@ -67,17 +66,6 @@ class Item:
     rect: Tuple[float, float, float, float] = (0, 0, 0, 0)
     objects: List[SceneObject] = field(default_factory=list)
     slab: bool = False             # a top only: something it cannot carry lies under it
-
-
-def parse_id(oid: str) -> Tuple[str, Tuple[float, float, float]]:
-    """``Class|x|y|z[|Sub]`` -> (class, map position); a basin is named by its last part."""
-    parts = oid.split("|")
-    try:
-        x, y, z = (float(v) for v in parts[1:4])
-    except (ValueError, IndexError):
-        raise error(f"malformed ALFRED object id {oid!r}; expected Class|x|y|z") from None
-    cls = parts[4] if len(parts) > 4 and parts[4] in ("SinkBasin", "BathtubBasin") else parts[0]
-    return cls, frames.thor_to_map(x, y, z)
 
 
 def object_id(cls: str, pos: dict) -> str:
@@ -329,7 +317,7 @@ def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
     if build == "basin":
         recess = spec["recess"]
         top = (min(rests) + recess) if rests else (it.h + 0.05 if base == "top" else max(it.h, 0) + height)
-        if it.cls in BINS:                        # what lies on top of the trash sinks to the floor
+        if it.cls in builder.BINS:                        # what lies on top of the trash sinks to the floor
             top = min(top, height)
         return Receptacle(it.id, it.cls, (x0 + x1) / 2, (y0 + y1) / 2, it.front, 0.0,
                           (round(sx, 4), round(sy, 4), round(max(top, recess + 0.05), 4)))
@@ -352,7 +340,7 @@ def _sink_into_counters(recs: List[Receptacle], items: Dict[str, Item]) -> None:
         if s.cls != "SinkBasin":
             continue
         a = _footprint(s)
-        c = next((c for c in counters if _overlap(a, _footprint(c))), None) or \
+        c = next((c for c in counters if builder.overlap(a, _footprint(c))), None) or \
             min(counters, key=lambda c: _gap(a, _footprint(c)))
         if _gap(a, _footprint(c)) > 1.0:
             continue
@@ -376,12 +364,8 @@ def _onto_counters(recs: List[Receptacle]) -> None:
             continue
         for c in counters:
             top = c.z + builder.recep_size(c)[2]
-            if _overlap(_footprint(m), _footprint(c)) and top - 0.3 < m.z < top:
+            if builder.overlap(_footprint(m), _footprint(c)) and top - 0.3 < m.z < top:
                 m.z = round(top, 4)
-
-
-def _overlap(a, b) -> bool:
-    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
 def _has_below(it: Item, items: Dict[str, Item], top: float) -> bool:

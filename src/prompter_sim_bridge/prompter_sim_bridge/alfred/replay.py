@@ -19,7 +19,8 @@ from typing import List, Optional
 from .. import episodes, goals
 from ..world import World
 from .data import AlfredRoot
-from .rebuild import parse_id, rebuild
+from .data import parse_id
+from .rebuild import rebuild
 
 INTERACT_KEY = {"PutObject": "receptacleObjectId"}   # every other interaction targets objectId
 

@@ -25,7 +25,6 @@ MIN_SIDE = 0.15            # a cut box keeps at least this much of each side, m
 MARGIN = 0.02              # a cut clears the line by this much, m
 END = 0.04                 # the line stops this short of the object's centre (its own support), m
 MAX_RAISE = 0.15           # the most a cabinet's opening is raised to let a line in, m
-BINS = ("GarbageCan", "LaundryHamper")
 TOUCH = ("PickupObject", "SliceObject", "ToggleObjectOn", "ToggleObjectOff", "OpenObject", "CloseObject")
 
 Line = Tuple[np.ndarray, np.ndarray]
@@ -117,7 +116,7 @@ def clear(recs: List[Receptacle], objects: List[SceneObject], traj: dict) -> Lis
         sinks = [builder.footprint(r) for r in recs if r.id in keep and r.cls == "SinkBasin"]
         for r in recs:
             if r.id in keep or builder.recep_spec(r.cls).get("build", "box") != "box" or \
-                    any(_overlap(f, builder.footprint(r)) for f in sinks):
+                    any(builder.overlap(f, builder.footprint(r)) for f in sinks):
                 continue
             for _ in range(3):
                 span = crossing(line, _box(r))
@@ -154,7 +153,7 @@ def _fit_opening(r: Receptacle, line: Line) -> None:
             top = round(z_front + MARGIN - r.z, 4)
             sx, sy, sz = builder.recep_size(r)
             r.size, r.cavity = (sx, sy, round(sz + top - z1, 4)), (z0, top)
-    elif r.cls in BINS:
+    elif r.cls in builder.BINS:
         # The line must clear the rim's inner edge: where it enters the hollow's sides.
         x0, y0, z0, x1, y1, z1 = _box(r)
         t = builder.RIM_T
@@ -167,10 +166,6 @@ def _fit_opening(r: Receptacle, line: Line) -> None:
         if z_in < r.z + sz - 1e-6 and z_in - MARGIN > floor + 0.05:   # through the wall, not over it
             top = round(z_in - MARGIN - r.z, 4)
             r.size, r.cavity = (sx, sy, top), (round(floor - r.z, 4), top)
-
-
-def _overlap(a, b) -> bool:
-    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
 def blocks(lines: List[Line], x: float, y: float, side: float, height: float) -> bool:

@@ -27,6 +27,7 @@ DOOR_OPEN = -math.pi / 2   # hinge angle of an open door: swung out, perpendicul
 SLIDE_OPEN = 0.75          # an open drawer slides out by this fraction of its depth
 HIDDEN_Z = -50.0           # where a held object waits: out of every view and every collision
 MAX_BODIES = 4096
+BINS = ("GarbageCan", "LaundryHamper")   # open-top bins: things are dropped in, on top of what is there
 MAX_COMPOUND = 16          # most shapes pybullet keeps in one createCollision/VisualShapeArray
 
 
@@ -51,7 +52,8 @@ def object_half_height(cls: str) -> float:
 
 
 def object_radius(cls: str) -> float:
-    """Radius of the circle that encloses the object's footprint (for keeping things apart)."""
+    """Half the longest side of the object's footprint (for keeping things apart roughly; a box's
+    corners reach further, see ``placement.half_extents``)."""
     sx, sy, _ = object_spec(cls)["size"]
     return max(sx, sy) / 2
 
@@ -78,6 +80,11 @@ def footprint(r: Receptacle) -> Tuple[float, float, float, float]:
     if abs(math.cos(r.yaw)) < 0.5:
         sx, sy = sy, sx
     return r.x - sx / 2, r.y - sy / 2, r.x + sx / 2, r.y + sy / 2
+
+
+def overlap(a, b) -> bool:
+    """Whether two axis-aligned rectangles (x0, y0, x1, y1) overlap."""
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
 @dataclass(frozen=True)

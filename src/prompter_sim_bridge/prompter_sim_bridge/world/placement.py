@@ -26,7 +26,6 @@ SHELF_GAP = 0.25     # an occupant resting this far above the surface is on anot
 SLACK = 0.01         # occupants are drawn this much smaller: our per-class sizes are approximations, m
 CANDIDATES = 48      # spots per orientation tried for a clear view: the ones nearest the middle of the view,
 SPREAD = 160         # then this many more spread over the rest of the surface (a basin's far side)
-PILES = ("GarbageCan", "LaundryHamper")   # bins: things go in on top of what is already there
 
 
 def footprint(cls: str) -> Tuple[float, float, bool]:
@@ -78,7 +77,7 @@ def free_spot(world, r: Receptacle, held: SceneObject) -> Optional[Tuple[float, 
     A fridge is tall: when its floor is full (or hidden) the object goes on a shelf further up
     (ALFRED's fridges have shelves; ours are levels SHELF_GAP apart, as the rebuilt fridges keep
     ALFRED's heights).
-    A bin (PILES) takes what no longer fits beside its contents on top of them."""
+    A bin (``builder.BINS``) takes what no longer fits beside its contents on top of them."""
     s = builder.surface(r)
     levels = [s.z]
     if r.cls == "Fridge":
@@ -99,7 +98,7 @@ def free_spot(world, r: Receptacle, held: SceneObject) -> Optional[Tuple[float, 
             return spots[seen]
     if first is not None:
         return first
-    if r.cls in PILES:
+    if r.cls in builder.BINS:
         occupants = [o for o in world.scene.objects if o.parent == r.id and o.id != held.id]
         z = max((o.z + builder.object_half_height(o.cls) for o in occupants), default=s.z)
         return float(r.x), float(r.y), z, held.yaw
