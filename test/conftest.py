@@ -19,7 +19,7 @@ os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="prompter-ros-log-"
 os.environ["PROMPTER_LLM_CACHE"] = tempfile.mkdtemp(prefix="prompter-llm-cache-")
 
 import rclpy  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from prompter_common.node_support import QueueOnceExecutor  # noqa: E402
 
 
 @pytest.fixture
@@ -35,7 +35,7 @@ class Graph:
 
     def __init__(self, context):
         self.context = context
-        self.executor = MultiThreadedExecutor(num_threads=4, context=context)
+        self.executor = QueueOnceExecutor(num_threads=4, context=context)
         self.nodes = []
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()

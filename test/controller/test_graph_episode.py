@@ -4,9 +4,9 @@ import threading
 
 import pytest
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
 
 from prompter_common.launch import Graph, node_parameters, parse_sets
+from prompter_common.node_support import QueueOnceExecutor
 from prompter_controller.run_episode import episode_line, run_episode
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -25,7 +25,7 @@ def test_short_episode_succeeds_through_the_whole_graph(ros_context, tmp_path, s
                               "collocation": {"shuffles": 1, "contexts": 2, "cache_dir": str(cache)}})
     graph = Graph(params, domain_id=int(os.environ["ROS_DOMAIN_ID"]), log_dir=str(tmp_path)).start()
     node = rclpy.create_node("episode_client", context=ros_context)
-    executor = MultiThreadedExecutor(num_threads=2, context=ros_context)
+    executor = QueueOnceExecutor(num_threads=2, context=ros_context)
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()

@@ -10,11 +10,13 @@ import os
 import signal
 import sys
 import threading
+import time
 from typing import Callable
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (ConditionReachedException, ExternalShutdownException, MultiThreadedExecutor,
+                             ShutdownException, TimeoutException)
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -77,6 +79,47 @@ def call(client, request, timeout_s: float):
     return future.result()
 
 
+class QueueOnceExecutor(MultiThreadedExecutor):
+    """rclpy 7.1's MultiThreadedExecutor, submitting each task to its thread pool once.
+
+    rclpy yields a task that is queued but not yet started again on the next spin, so while
+    both workers are busy the spin loop resubmits it and appends it to its list of futures
+    over and over. Measured in a house episode: 5631 copies in one list that every spin scans,
+    and the controller, vision and map nodes spending most of their CPU on it (5.4 agent
+    steps/s). Here a queued task is not resubmitted; the loop sleeps a millisecond instead,
+    giving the workers the GIL. A coroutine that was started and now waits is resubmitted as
+    before, since it is no longer queued.
+    """
+
+    def __init__(self, num_threads: int = 2, **kwargs):
+        super().__init__(num_threads=num_threads, **kwargs)
+        self._queued = set()
+        self._queued_lock = threading.Lock()
+
+    def _run(self, task):
+        with self._queued_lock:
+            self._queued.discard(task)
+        task()
+
+    def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
+        try:
+            task, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+        except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+            return
+        with self._queued_lock:
+            queued = task in self._queued
+            self._queued.add(task)
+        if queued:
+            time.sleep(0.001)
+            return
+        self._executor.submit(self._run, task)
+        self._futures.append(task)
+        for future in self._futures[:]:
+            if future.done():
+                self._futures.remove(future)
+                future.result()  # raise any exceptions
+
+
 POLL_S = 0.2   # how often the spin loop looks at the stop flag
 GRACE_S = 5.0  # how long a callback still running at the stop may hold up the process's exit
 
@@ -99,7 +142,7 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> int:
     code = 0
     try:
         node = factory()
-        executor = MultiThreadedExecutor(num_threads=threads)
+        executor = QueueOnceExecutor(num_threads=threads)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=POLL_S)

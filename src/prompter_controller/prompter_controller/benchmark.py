@@ -28,10 +28,10 @@ from typing import List, Optional
 import rclpy
 from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
+from prompter_common.node_support import QueueOnceExecutor
 from prompter_sim_bridge import episodes, failure_modes, metrics
 
 from .recorder import DEFAULT_TOPICS, Recorder
@@ -81,7 +81,7 @@ class Worker(threading.Thread):
         # Ctrl-C belongs to the main thread (it stops the run), not to rclpy's handler.
         rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node(f"prompter_benchmark_{self.k}", context=ctx)
-        executor = MultiThreadedExecutor(num_threads=2, context=ctx)
+        executor = QueueOnceExecutor(num_threads=2, context=ctx)
         executor.add_node(node)
         threading.Thread(target=executor.spin, daemon=True).start()
         logs = Path(self.args.out) / "logs" / f"worker-{self.k}"

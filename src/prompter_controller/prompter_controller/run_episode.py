@@ -17,10 +17,10 @@ import rclpy
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
 from rclpy.action import ActionClient
-from rclpy.executors import MultiThreadedExecutor
 from std_srvs.srv import Trigger
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
+from prompter_common.node_support import QueueOnceExecutor
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, failure_mode, plan_matches
 
 
@@ -145,7 +145,7 @@ def main(argv=None) -> int:
         graph = Graph(node_parameters(args.params, sets, extra)).start()
     rclpy.init()
     node = rclpy.create_node("prompter_run_episode")
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = QueueOnceExecutor(num_threads=2)
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()

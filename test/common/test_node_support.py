@@ -1,0 +1,69 @@
+"""The executor every node spins in: rclpy 7.1's MultiThreadedExecutor resubmits a task that
+waits for a free worker on every spin, which cost house episodes half their speed."""
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from std_msgs.msg import String
+
+from prompter_common.node_support import QueueOnceExecutor
+
+
+def _spin_while_the_worker_is_busy(context, executor_class, spins: int = 300):
+    """One worker, held by a timer callback that publishes a message and waits: the message's
+    task is queued behind it while the test keeps spinning. Returns (messages delivered, the
+    longest the executor's list of futures grew)."""
+    node = rclpy.create_node("queue_once", context=context)
+    group = ReentrantCallbackGroup()
+    pub = node.create_publisher(String, "queue_once", 10)
+    got, busy, release = [], threading.Event(), threading.Event()
+
+    def hold_the_worker():
+        timer.cancel()
+        pub.publish(String(data="hello"))
+        busy.set()
+        release.wait(10)
+
+    timer = node.create_timer(0.01, hold_the_worker, callback_group=group)
+    node.create_subscription(String, "queue_once", lambda m: got.append(m.data), 10, callback_group=group)
+    executor = executor_class(num_threads=1, context=context)
+    executor.add_node(node)
+    most = 0
+    try:
+        deadline = time.monotonic() + 10
+        while not busy.is_set() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        for _ in range(spins):
+            executor.spin_once(timeout_sec=0.01)
+            most = max(most, len(executor._futures))  # the list each spin scans
+        release.set()
+        deadline = time.monotonic() + 10
+        while not got and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):  # a resubmitted task would deliver nothing twice, but check
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        release.set()
+        executor.shutdown(timeout_sec=5)
+        node.destroy_node()
+    return got, most
+
+
+def test_a_task_waiting_for_a_worker_is_submitted_once_and_runs_once(ros_context):
+    got, most = _spin_while_the_worker_is_busy(ros_context, QueueOnceExecutor)
+    assert got == ["hello"]
+    assert most <= 2, f"the executor's list of futures grew to {most} while one task waited"
+
+
+def test_rclpy_s_own_executor_still_resubmits_a_waiting_task(ros_context):
+    """When this fails, rclpy has fixed the resubmission and QueueOnceExecutor can go."""
+    got, most = _spin_while_the_worker_is_busy(ros_context, MultiThreadedExecutor)
+    assert got == ["hello"]
+    if most <= 2:
+        pytest.fail("rclpy no longer resubmits waiting tasks: QueueOnceExecutor is no longer needed")
+    assert most > 50
