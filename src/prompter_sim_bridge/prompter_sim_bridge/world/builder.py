@@ -197,6 +197,17 @@ def _primitive(shape: str, size, rgb, client: int):
     return cs, vs
 
 
+def _face(half, facing: int, rgb, client: int) -> int:
+    """The visual of a slab's top (``facing`` +1) or bottom (-1) face: one quad, wound so that
+    it faces out."""
+    hx, hy, hz = half
+    z = facing * hz
+    corners = [(-hx, -hy, z), (hx, -hy, z), (hx, hy, z), (-hx, hy, z)]
+    indices = [0, 1, 2, 0, 2, 3] if facing > 0 else [0, 2, 1, 0, 3, 2]
+    return p.createVisualShape(p.GEOM_MESH, vertices=corners, indices=indices, rgbaColor=rgba(rgb),
+                               physicsClientId=client)
+
+
 def _boxes(panels, client: int):
     """A compound of boxes given as (centre, half extents) in one frame: collision + visual shape."""
     centres, halves = [c for c, _ in panels], [h for _, h in panels]
@@ -344,12 +355,16 @@ def _add_static(b: Built, scene: Scene, ceiling: bool) -> None:
     height = max((w.height for w in scene.walls), default=2.5)
     # One floor slab under the whole plan (no z-fighting between rooms) and a ceiling, so that
     # looking up sees a surface at a real depth instead of the far plane.
-    slabs = [((cx, cy, -0.05), (hx, hy, 0.05), (0.62, 0.58, 0.52))]
+    # Each slab collides as a box but is drawn as its one visible face: the TinyRenderer
+    # rasterises every triangle over its screen box, and the hidden faces of a slab the size of
+    # the house cost 12 ms of a 34 ms house frame (two triangles: 2 ms).
+    slabs = [((cx, cy, -0.05), (hx, hy, 0.05), (0.62, 0.58, 0.52), +1)]
     if ceiling:
-        slabs.append(((cx, cy, height + 0.05), (hx, hy, 0.05), (0.92, 0.92, 0.90)))
-    for centre, half, rgb in slabs:
-        cs, vs = _primitive("box", [2 * h for h in half], rgb, client)
-        b.static_bodies.append(p.createMultiBody(0, cs, vs, centre, physicsClientId=client))
+        slabs.append(((cx, cy, height + 0.05), (hx, hy, 0.05), (0.92, 0.92, 0.90), -1))
+    for centre, half, rgb, facing in slabs:
+        cs = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+        b.static_bodies.append(p.createMultiBody(0, cs, _face(half, facing, rgb, client), centre,
+                                                 physicsClientId=client))
     panels = [pan for w in scene.walls for pan in _wall_panels(w)]
     # pybullet silently drops the shapes of a compound past its 16th: a house's walls need
     # several bodies, or walls vanish from both the camera and the collision checks.
