@@ -7,7 +7,7 @@ from prompter_common import vocabulary as V
 from prompter_controller.grid import GridFrame
 from prompter_controller.semantic_search import (LLMProvider, RandomProvider, UniformProvider, container_order,
                                                  frontier, make_provider, mark_searched, nearest_frontier,
-                                                 next_search_goal, sample_goal, target_probability)
+                                                 next_search_goal, sample_goal, target_probability, unseen_mass)
 
 FRAME = GridFrame(0.05, (0.0, 0.0))
 
@@ -99,6 +99,37 @@ def test_nothing_mapped_falls_back_to_the_nearest_frontier():
     assert nearest_frontier(small, obstacles, trav, (40, 36), FRAME) == (40, 30)
     assert next_search_goal("Apple", {}, UniformProvider(), explored, np.ones_like(explored), obstacles, trav,
                             (40, 40), FRAME, np.random.default_rng(0)) == (None, "none")
+
+
+def test_the_mass_of_unmapped_landmarks_sends_the_search_to_the_frontier():
+    """A house: the fridge room is mapped, the counter is not, and a spatula belongs by the
+    counter. The frontier is chosen as often as the unmapped landmarks' collocation says."""
+    explored = np.zeros((60, 60), bool)
+    explored[:, :30] = True                    # the mapped half; the frontier is column 29
+    obstacles, trav, nothing = np.zeros_like(explored), np.ones_like(explored), np.zeros_like(explored)
+    mapped = {"Fridge": layers()["Fridge"]}
+    names = ["Fridge", "CounterTop", "Sofa"]
+    provider = fixed({"Fridge": 0.2, "CounterTop": 0.7, "Sofa": 0.1})
+    assert unseen_mass("Spatula", mapped, provider, names) == pytest.approx(0.8)
+    rng = np.random.default_rng(0)
+    kinds = [next_search_goal("Spatula", mapped, provider, nothing, explored, obstacles, trav, (30, 10), FRAME, rng,
+                              landmarks=names) for _ in range(300)]
+    frontier_share = np.mean([how == "frontier" for _, how in kinds])
+    assert 0.72 < frontier_share < 0.88
+    assert all(goal[1] == 29 for goal, how in kinds if how == "frontier")
+    assert all(5 <= goal[0] < 10 and 5 <= goal[1] < 10 for goal, how in kinds if how == "semantic")
+    # the fridge searched: what is left of the mapped mass is nothing, so always the frontier
+    searched = np.zeros_like(explored)
+    searched[:20, :20] = True
+    assert {next_search_goal("Spatula", mapped, provider, searched, explored, obstacles, trav, (30, 10), FRAME,
+                             rng, landmarks=names)[1] for _ in range(20)} == {"frontier"}
+    # a searched frontier is not a goal again; without the vocabulary, the paper's rule
+    searched = np.zeros_like(explored)
+    searched[:, 25:] = True
+    assert next_search_goal("Spatula", mapped, provider, searched, explored, obstacles, trav, (30, 10), FRAME,
+                            rng, landmarks=names)[1] == "semantic"
+    assert {next_search_goal("Spatula", mapped, provider, nothing, explored, obstacles, trav, (30, 10), FRAME,
+                             rng)[1] for _ in range(50)} == {"semantic"}
 
 
 def test_mark_searched_covers_the_view_cone_within_range():

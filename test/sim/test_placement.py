@@ -1,4 +1,5 @@
-"""PutObject's placement: real footprints, a fridge's shelves, a bin's pile, the middle of the view."""
+"""PutObject's placement: real footprints, a fridge's shelves, a bin's pile, the middle of the view
+(or of the surface, when nothing free is in sight)."""
 import math
 
 from prompter_sim_bridge.world import AgentStart, Receptacle, Room, Scene, SceneObject, Wall, builder
@@ -117,3 +118,23 @@ def test_a_table_without_room_refuses(world):
     res = world.step("PutObject", world.mask_of("SideTable_0"))
     assert not res.success and "no room" in res.message
     assert world.holding == "Knife_0"
+
+
+def test_a_basin_seen_over_an_obstacle_gets_the_object_in_its_middle(world):
+    # A screen hides the basin's floor but not its far rim: no free spot is in sight, and the
+    # ladle goes to the middle, not under the near rim where no later look would find it.
+    sink = Receptacle("SinkBasin_0", "SinkBasin", 2.4, 2.0, yaw=math.pi)
+    screen = Receptacle("Screen_0", "SideTable", 1.9, 2.0, size=(0.04, 1.6, 1.2))
+    obj = SceneObject("Ladle_0", "Ladle", 1.2, 2.6, 0.9, parent="Table_0")
+    scene = _scene(sink, [obj])
+    scene.receptacles += [screen, Receptacle("Table_0", "SideTable", 1.2, 2.6, size=(0.3, 0.3, 0.86))]
+    world.reset(scene)
+    assert world.teleport(1.2, 2.1, math.pi / 2, 45.0) is not None
+    _hold(world, obj.id)
+    world.teleport(1.3, 2.0, 0.0, 30.0)
+    res = world.step("PutObject", world.mask_of(sink.id))
+    assert res.success, res.message
+    placed = world.scene.object(obj.id)
+    s = builder.surface(sink)
+    u, v = _local(sink, placed)
+    assert placed.parent == sink.id and math.hypot(u - s.cx, v) < 0.03, (u, v, s)

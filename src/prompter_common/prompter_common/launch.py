@@ -31,6 +31,7 @@ SWITCHES = {
     "inflation_radius": ("controller", "inflation_radius", None),
     "reach": ("controller", "reach", ("corrected", "raw")),
     "interaction_offset": ("controller", "interaction_offset", ("on", "off")),
+    "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
     "profile": ("*", "profile", None),
     "instructions": ("runner", "instructions", ("goal", "goal+steps")),
 }

@@ -51,6 +51,9 @@ class ControllerNode(Node):
                          "Reach from the target's 3D points (corrected) or from raw depth."),
             interaction_offset=choice(self, "interaction_offset", "on", ("on", "off"),
                                       "Stand back by the profile's offset for deforming actions.") == "on",
+            explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
+                                  "Send the search to the frontier with the collocation mass of the landmarks "
+                                  "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",
             seed=declare(self, "seed", 0, "Seed of the search's random choices.", read_only=True))
         self.timeout = declare(self, "service_timeout", 10.0, "Seconds to wait for a service answer.")
         self.collocation_timeout = declare(self, "collocation_timeout", 300.0,

@@ -97,12 +97,12 @@ def main(argv=None) -> int:
     ap.add_argument("--split", default=None)
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="search, inflation_radius, reach, interaction_offset, profile")
+                    help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile")
     ap.add_argument("--out", default=None, help="also write one JSON line per episode here")
     a = ap.parse_args(argv)
     try:
         sets = parse_sets(a.set)
-        unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "profile"}
+        unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen", "profile"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))} (gt vision, oracle language only)")
         profile = load_profile(sets.get("profile", "alfred_agent"))
@@ -113,6 +113,7 @@ def main(argv=None) -> int:
         return 2
     params = PolicyParams(search=sets.get("search", "llm"), reach=sets.get("reach", "corrected"),
                           interaction_offset=sets.get("interaction_offset", "on") == "on",
+                          explore_unseen=sets.get("explore_unseen", "on") == "on",
                           inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
     collocation = default_collocation() if params.search == "llm" else None
     world, records = World(profile), []

@@ -43,6 +43,7 @@ class PolicyParams:
     inflation_radius: Optional[float] = None  # None: the profile's radius
     reach: str = "corrected"                  # corrected | raw
     interaction_offset: bool = True
+    explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     seed: int = 0
     max_search_goals: int = 12                # then open containers
     min_mask_pixels: int = 10                 # an object deep in a basin shows 20-40 pixels
@@ -482,7 +483,8 @@ class Policy:
             if self.goal is None:
                 layers = {l: world.layers[l] for l in V.LANDMARKS if l in world.layers}
                 cell, kind = SS.next_search_goal(cls, layers, self.provider, self.searched.window(world),
-                                                 world.explored, obstacles, traversable, start, grid, self.rng)
+                                                 world.explored, obstacles, traversable, start, grid, self.rng,
+                                                 landmarks=V.LANDMARKS if self.p.explore_unseen else ())
                 if cell is None:
                     d = self._inspect_next(frame, world, cls)
                     if d is not None:

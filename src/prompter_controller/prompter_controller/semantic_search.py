@@ -7,6 +7,12 @@ callable the node supplies), ``uniform`` or ``random`` (the paper's baselines). 
 searched are masked out; the goal is sampled from what remains with a seeded Generator, and
 with nothing mapped the robot explores the nearest frontier instead.  Closed containers are
 opened in order of p(target | container).  Grids as :mod:`prompter_controller.grid`.
+
+An addition for multi-room houses (the paper's ALFRED rooms are mapped by one look around):
+the collocation mass of the landmarks not on the map yet, sum over unmapped l of p(target | l),
+is how likely the target is somewhere not seen, and is the chance that the next goal is the
+nearest unsearched frontier instead of a mapped landmark.  A spatula is then looked for past
+the bedroom's drawers while no counter has been seen, not only among them.
 """
 from __future__ import annotations
 
@@ -120,10 +126,13 @@ def frontier(explored: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
 
 
 def nearest_frontier(explored, obstacles, traversable, robot_cell: Cell, frame: GridFrame,
-                     min_distance_m: float = 1.0) -> Optional[Cell]:
+                     min_distance_m: float = 1.0, searched: Optional[np.ndarray] = None) -> Optional[Cell]:
     """The frontier cell nearest by path (on the inflated map), preferably at least
-    ``min_distance_m`` away so that reaching it reveals something new."""
+    ``min_distance_m`` away so that reaching it reveals something new; not a ``searched`` one
+    (a pocket behind furniture stays a frontier however often it is visited)."""
     goal = frontier(explored, obstacles) & traversable
+    if searched is not None:
+        goal &= ~searched
     rows, cols = np.ogrid[:goal.shape[0], :goal.shape[1]]
     far = goal & (np.hypot(rows - robot_cell[0], cols - robot_cell[1]) * frame.resolution >= min_distance_m)
     for g in (far, goal):
@@ -133,15 +142,34 @@ def nearest_frontier(explored, obstacles, traversable, robot_cell: Cell, frame: 
     return None
 
 
+def unseen_mass(target: str, layers: Mapping[str, np.ndarray], provider, landmarks: Sequence[str]) -> float:
+    """sum of p(target | l) over the ``landmarks`` with no evidence on the map yet."""
+    if not landmarks:
+        return 0.0
+    mapped = {l for l, layer in layers.items() if np.any(np.asarray(layer) > 0)}
+    return float(sum(w for l, w in zip(landmarks, provider(target, list(landmarks))) if l not in mapped))
+
+
 def next_search_goal(target: str, layers: Mapping[str, np.ndarray], provider, searched, explored, obstacles,
-                     traversable, robot_cell: Cell, frame: GridFrame,
-                     rng: np.random.Generator) -> Tuple[Optional[Cell], str]:
+                     traversable, robot_cell: Cell, frame: GridFrame, rng: np.random.Generator,
+                     landmarks: Sequence[str] = ()) -> Tuple[Optional[Cell], str]:
     """The next goal and how it was chosen: ``semantic`` (sampled) or ``frontier``; (None, 'none')
-    when the map holds nothing left to search and no frontier."""
-    goal = sample_goal(target_probability(target, layers, provider, searched), rng) if layers else None
+    when the map holds nothing left to search and no frontier.
+
+    With ``landmarks`` (the whole landmark vocabulary) the frontier is chosen with the chance
+    unseen / (unseen + the mapped landmarks' unsearched mass), ``unseen`` as :func:`unseen_mass`;
+    without, only once nothing mapped is left (the paper's rule)."""
+    prob = target_probability(target, layers, provider, searched) if layers else np.zeros((0, 0))
+    unseen = unseen_mass(target, layers, provider, landmarks)
+    # prob is normalised over the mapped landmarks, whose own share of the mass is 1 - unseen
+    if unseen > 0 and rng.random() * (unseen + (1.0 - unseen) * prob.sum()) < unseen:
+        goal = nearest_frontier(explored, obstacles, traversable, robot_cell, frame, searched=searched)
+        if goal is not None:
+            return goal, "frontier"
+    goal = sample_goal(prob, rng) if prob.size else None
     if goal is not None:
         return goal, "semantic"
-    goal = nearest_frontier(explored, obstacles, traversable, robot_cell, frame)
+    goal = nearest_frontier(explored, obstacles, traversable, robot_cell, frame, searched=searched)
     return (goal, "frontier") if goal is not None else (None, "none")
 
 

@@ -7,7 +7,7 @@ where that footprint fits inside the surface (erosion) and misses every occupant
 A knife therefore fits into a drawer beside a spoon, which the circles of their longest sides
 never allowed.  Of the free spots the first one the camera sees (by ray test), nearest the
 middle of the view, wins, so the object stays in view and in reach, as ALFRED's PutObject keeps
-it in the agent's view.
+it in the agent's view; with none in sight, the free spot nearest the surface's middle.
 """
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ RES = 0.01           # raster cell, m
 SHELF_GAP = 0.25     # an occupant resting this far above the surface is on another shelf, m
 SLACK = 0.01         # occupants are drawn this much smaller: our per-class sizes are approximations, m
 CANDIDATES = 48      # spots per orientation tried for a clear view: the ones nearest the middle of the view,
+PEEK = 0.03         # an object whose top shows this much is found again by a later look, m
 SPREAD = 160         # then this many more spread over the rest of the surface (a basin's far side)
 
 
@@ -86,16 +87,23 @@ def free_spot(world, r: Receptacle, held: SceneObject) -> Optional[Tuple[float, 
             levels.append(levels[-1] + SHELF_GAP)
     top = 2 * builder.object_half_height(held.cls)
     first = None
+    mid = (r.x + math.cos(r.yaw) * s.cx, r.y + math.sin(r.yaw) * s.cx)
     for z in levels:
         spots = _spot_at(world, r, held, s, z)
         if not spots:
             continue
-        first = first or spots[0]
         # The first spot the camera sees (a rim, a shelf's edge or the fridge's plinth can hide the
         # spot nearest the middle of the view): ALFRED's PutObject keeps the object in view.
         seen = _visible(world, [(x, y, z + 0.7 * top) for x, y, z, _ in spots])
         if seen is not None:
             return spots[seen]
+        if first is None:
+            # None in full sight: the first whose top peeks out; else the one nearest the surface's
+            # middle, not the one nearest the view's, which then lies under the near rim, where
+            # no later look finds it.
+            peek = _visible(world, [(x, y, z + top + PEEK) for x, y, z, _ in spots])
+            first = spots[peek] if peek is not None else min(
+                spots, key=lambda q: math.hypot(q[0] - mid[0], q[1] - mid[1]))
     if first is not None:
         return first
     if r.cls in builder.BINS:
