@@ -1,17 +1,23 @@
 """prompter-inprocess: the same episodes through the cores without DDS, the benchmark's line."""
 import json
 
+from prompter_controller.compare import load
 from prompter_controller.inprocess import main
 
 
-def test_episodes_in_process_print_the_benchmark_line(tmp_path, capsys):
-    out = tmp_path / "episodes.jsonl"
+def test_episodes_in_process_print_the_benchmark_line_and_write_a_comparable_run(tmp_path, capsys):
+    out = tmp_path / "uniform"
     assert main(["--episodes", "1", "--set", "search=uniform", "--out", str(out)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[0].startswith("episode procedural/room/pick_and_place_simple/0: success 1")
     assert lines[-2].startswith("agent steps/s in process: ")
     assert lines[-1].startswith("SR 100.00 GC 100.00") and lines[-1].endswith("(1 episodes)")
-    assert json.loads(out.read_text())["success"]
+    record = json.loads((out / "episodes.jsonl").read_text())
+    assert record["success"] and record["task_type"] == "pick_and_place_simple"
+    # the benchmark's layout: prompter-benchmark-compare puts it beside graph runs
+    run = load(str(out))
+    assert run["overall"]["SR"] == 100.0 and run["config"]["sets"] == {"search": "uniform"}
+    assert run["config"]["runner"] == "prompter-inprocess"
 
 
 def test_a_switch_the_cores_cannot_honour_is_refused(capsys):

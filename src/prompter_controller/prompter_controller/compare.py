@@ -45,6 +45,8 @@ def describe(config: dict) -> str:
     parts = [f"{k}={v}" for k, v in sorted(config.get("sets", {}).items())]
     if config.get("params"):
         parts.append(f"params {Path(config['params']).name}")
+    if config.get("runner"):
+        parts.append(f"by {config['runner']}")
     return ", ".join(parts) or "defaults"
 
 

@@ -13,7 +13,7 @@ from prompter_common.camera import quaternion_to_rotation
 from prompter_common.profile import RobotProfile
 from prompter_common.task_templates import Task, expand
 from prompter_mapping.semantic_map import SemanticMap
-from prompter_sim_bridge.goals import evaluate
+from prompter_sim_bridge.goals import enclosed_classes, evaluate
 from prompter_sim_bridge.world.scene import Scene
 from prompter_sim_bridge.world.world import World
 
@@ -73,7 +73,9 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     goal = evaluate(world.scene, world.holding, {names[i] for i in world.obs.labels if i in names})
     record = {"episode": ep.id, "success": goal.satisfied, "conditions_met": goal.met,
               "conditions_total": goal.total, "steps": world.obs.steps, "expert_steps": ep.expert_len,
-              "failed_actions": world.obs.failed_actions, "reason": reason, "wall_s": time.perf_counter() - t0}
+              "failed_actions": world.obs.failed_actions, "collisions": world.collisions,
+              "enclosed_classes": enclosed_classes(world.scene), "task_type": ep.task_type, "reason": reason,
+              "wall_s": time.perf_counter() - t0}
     if own:
         world.close()
     return record
@@ -89,7 +91,9 @@ def main(argv=None) -> int:
 
     from prompter_common.launch import SwitchError, parse_sets
     from prompter_common.profile import ProfileError, load_profile
-    from prompter_sim_bridge import episodes, metrics
+    from pathlib import Path
+
+    from prompter_sim_bridge import episodes, failure_modes, metrics
 
     ap = argparse.ArgumentParser(prog="prompter-inprocess", description=main.__doc__.split(";")[0])
     ap.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
@@ -98,7 +102,9 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile")
-    ap.add_argument("--out", default=None, help="also write one JSON line per episode here")
+    ap.add_argument("--out", default=None,
+                    help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
+                         "which prompter-benchmark-compare reads)")
     a = ap.parse_args(argv)
     try:
         sets = parse_sets(a.set)
@@ -117,7 +123,10 @@ def main(argv=None) -> int:
                           inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
     collocation = default_collocation() if params.search == "llm" else None
     world, records = World(profile), []
-    out = open(a.out, "w") if a.out else None
+    if a.out:
+        Path(a.out).mkdir(parents=True, exist_ok=True)
+    out = open(Path(a.out) / "episodes.jsonl", "w") if a.out else None
+    t0 = time.monotonic()
     try:
         for eid in ids:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation)
@@ -131,7 +140,15 @@ def main(argv=None) -> int:
         if out:
             out.close()
     wall = sum(r["wall_s"] for r in records)
-    print(f"agent steps/s in process: {sum(r['steps'] for r in records) / wall if wall else 0.0:.1f}")
+    steps_per_s = sum(r['steps'] for r in records) / wall if wall else 0.0
+    if a.out:
+        config = {"scenes": a.scenes, "split": a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"),
+                  "sets": sets, "params": None, "episodes": len(ids), "runner": "prompter-inprocess"}
+        summary = {"config": config, "overall": metrics.summarize(records), "by_task_type": metrics.by_task_type(records),
+                   "failure_modes": dict(failure_modes.count(records)), "steps_per_s": steps_per_s,
+                   "wall_s": time.monotonic() - t0}
+        (Path(a.out) / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"agent steps/s in process: {steps_per_s:.1f}")
     print(metrics.line(metrics.summarize(records)))
     return 0
 
