@@ -7,7 +7,8 @@ where that footprint fits inside the surface (erosion) and misses every occupant
 A knife therefore fits into a drawer beside a spoon, which the circles of their longest sides
 never allowed.  Of the free spots the first one the camera sees (by ray test), nearest the
 middle of the view, wins, so the object stays in view and in reach, as ALFRED's PutObject keeps
-it in the agent's view; with none in sight, the free spot nearest the surface's middle.
+it in the agent's view; with none in full sight, the first whose top peeks out, else the free
+spot nearest the surface's middle.
 """
 from __future__ import annotations
 
