@@ -7,12 +7,13 @@ import math
 import numpy as np
 
 UNEXPLORED, EXPLORED, OBSTACLE = (1.0, 1.0, 1.0), (0.86, 0.88, 0.90), (0.25, 0.25, 0.28)
+LEGEND_ROWS = 30   # entries per legend column
 
 
 def class_colours(names):
-    """Distinct, stable colours: tab20 then tab20b, cycled (the order is the sorted class list)."""
+    """Distinct, stable colours: tab20, tab20b, tab20c, cycled (the order is the sorted class list)."""
     import matplotlib
-    cmaps = [matplotlib.colormaps["tab20"], matplotlib.colormaps["tab20b"]]
+    cmaps = [matplotlib.colormaps["tab20"], matplotlib.colormaps["tab20b"], matplotlib.colormaps["tab20c"]]
     pool = [c(i)[:3] for c in cmaps for i in range(20)]
     return {n: pool[k % len(pool)] for k, n in enumerate(names)}
 
@@ -24,7 +25,7 @@ def render_png(smap, path, robot_pose=None, goal=None, path_xy=None, margin_m: f
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    fig, ax = plt.subplots(figsize=(8, 7), dpi=100)
+    fig, ax = plt.subplots(figsize=(7, 7), dpi=100)
     legend = [Patch(color=OBSTACLE, label="obstacle"), Patch(facecolor=EXPLORED, edgecolor="0.6", label="explored")]
     if smap.origin is not None:
         m = int(round(margin_m / smap.resolution))
@@ -54,7 +55,11 @@ def render_png(smap, path, robot_pose=None, goal=None, path_xy=None, margin_m: f
                  color="red", length_includes_head=True, zorder=5)
         legend.append(Patch(color="red", label="robot"))
     handles = legend + [hnd for hnd in ax.get_legend_handles_labels()[0]]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    # a house shows 40 and more classes: the legend gets columns and the figure their width,
+    # so the map keeps its size
+    ncol = max(1, math.ceil(len(handles) / LEGEND_ROWS))
+    fig.set_size_inches(7 + 1.9 * ncol, 7)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False, ncol=ncol)
     ax.set_xlabel("x (m, map)")
     ax.set_ylabel("y (m, map)")
     ax.set_aspect("equal")
