@@ -295,9 +295,7 @@ def main(argv=None) -> int:
         print("prompter-benchmark: " + "; ".join(failures), file=sys.stderr)
         code = code or 1
     records = [r for r in results.records if r["episode"] in set(ids)]
-    summary = {"config": config, "overall": metrics.summarize(records), "by_task_type": metrics.by_task_type(records),
-               "failure_modes": dict(failure_modes.count(records)),
-               "steps_per_s": _steps_per_s(records), "wall_s": time.monotonic() - t0}
+    summary = metrics.run_summary(records, config, _steps_per_s(records), time.monotonic() - t0)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     rows = table(records)
     (out / "report.md").write_text(report(records, config, rows))

@@ -93,7 +93,7 @@ def main(argv=None) -> int:
     from prompter_common.profile import ProfileError, load_profile
     from pathlib import Path
 
-    from prompter_sim_bridge import episodes, failure_modes, metrics
+    from prompter_sim_bridge import episodes, metrics
 
     ap = argparse.ArgumentParser(prog="prompter-inprocess", description=main.__doc__.split(";")[0])
     ap.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
@@ -144,9 +144,7 @@ def main(argv=None) -> int:
     if a.out:
         config = {"scenes": a.scenes, "split": a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"),
                   "sets": sets, "params": None, "episodes": len(ids), "runner": "prompter-inprocess"}
-        summary = {"config": config, "overall": metrics.summarize(records), "by_task_type": metrics.by_task_type(records),
-                   "failure_modes": dict(failure_modes.count(records)), "steps_per_s": steps_per_s,
-                   "wall_s": time.monotonic() - t0}
+        summary = metrics.run_summary(records, config, steps_per_s, time.monotonic() - t0)
         (Path(a.out) / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"agent steps/s in process: {steps_per_s:.1f}")
     print(metrics.line(metrics.summarize(records)))

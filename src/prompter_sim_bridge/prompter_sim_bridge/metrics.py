@@ -60,6 +60,13 @@ def by_task_type(records: Iterable[dict]) -> Dict[str, Dict[str, float]]:
     return {k: summarize(v) for k, v in sorted(groups.items())}
 
 
+def run_summary(records: List[dict], config: dict, steps_per_s: float, wall_s: float) -> dict:
+    """A run's ``summary.json`` (what prompter-benchmark-compare reads), from either runner."""
+    from .failure_modes import count
+    return {"config": config, "overall": summarize(records), "by_task_type": by_task_type(records),
+            "failure_modes": dict(count(records)), "steps_per_s": steps_per_s, "wall_s": wall_s}
+
+
 def line(summary: Dict[str, float]) -> str:
     """``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``"""
     return " ".join(f"{m} {summary[m]:.2f}" for m in METRICS) + f" ({summary['n']} episodes)"
