@@ -8,7 +8,7 @@
     mode: gt
 /language:
   ros__parameters:
-    mode: oracle
+    mode: learned        # learned: parse the instruction text; oracle: the ground-truth parse ("+ gt lang.")
 /semantic_map:
   ros__parameters:
     resolution: 0.05

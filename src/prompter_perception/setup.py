@@ -6,7 +6,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={'': ['data/*']},
+    package_data={'': ['data/*', 'data/language/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -21,6 +21,9 @@ setup(
         'console_scripts': [
             'language = prompter_perception.language_node:main',
             'vision = prompter_perception.vision_node:main',
+            'prompter-language-train = prompter_perception.language.train:main',
+            'prompter-language-eval = prompter_perception.language.evaluate:main',
+            'prompter-language-parse = prompter_perception.language.parser:main',
         ],
     },
 )

@@ -6,6 +6,7 @@ import pytest
 from helpers import call, wait_for
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid
+from rclpy.parameter import Parameter
 from prompter_interfaces.msg import InstanceLabels, SemanticMap, SimStatus
 from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, ParseInstruction, ResetEpisode
 from sensor_msgs.msg import CameraInfo, Image
@@ -24,7 +25,7 @@ EPISODE = "procedural/Kitchen/0"
 @pytest.fixture
 def sim(graph):
     graph.add(SimBridgeNode)
-    graph.add(LanguageNode)
+    graph.add(LanguageNode, parameter_overrides=[Parameter("mode", value="oracle")])
     client = graph.client_node()
     seen = {}
     topics = [("camera/color/image_raw", Image, FRAMES), ("camera/depth/image_raw", Image, FRAMES),
@@ -111,6 +112,20 @@ def test_oracle_parse_reads_ground_truth_through_evaluate(sim):
     assert call(srv["sim/reset_episode"], ResetEpisode.Request(episode_id=EPISODE), timeout=30).success
     other = call(srv["language/parse"], ParseInstruction.Request(instruction="x", episode_id="procedural/Kitchen/9"))
     assert not other.success and "has 'procedural/Kitchen/0' loaded" in other.message
+
+
+def test_learned_parse_reads_the_instruction_text(graph):
+    graph.add(LanguageNode)                       # mode learned is the default
+    client = graph.client_node()
+    parse = client.create_client(ParseInstruction, "language/parse")
+    r = call(parse, ParseInstruction.Request(instruction="Put a chilled apple on the counter."), timeout=30)
+    assert r.success, r.message
+    p = r.plan
+    assert (p.task_type, p.object_target, p.parent_target) == ("pick_cool_then_place_in_recep", "Apple", "CounterTop")
+    assert [(s.object_class, s.action) for s in p.subtasks][:2] == [("Apple", "PickupObject"), ("Fridge", "OpenObject")]
+    assert 0.5 < p.confidence <= 1.0 and not p.error
+    empty = call(parse, ParseInstruction.Request(instruction="  "), timeout=30)
+    assert not empty.success and "empty" in empty.plan.error
 
 
 def test_semantic_map_message_carries_named_layers(graph):

@@ -26,7 +26,7 @@ NODES = (("prompter_sim_bridge", "sim_bridge"), ("prompter_perception", "languag
 SWITCHES = {
     "vision": ("vision", "mode", ("gt", "noisy")),
     "noise_strength": ("vision", "noise_strength", None),
-    "language": ("language", "mode", ("oracle",)),
+    "language": ("language", "mode", ("learned", "oracle")),
     "search": ("controller", "search", ("llm", "uniform", "random")),
     "inflation_radius": ("controller", "inflation_radius", None),
     "reach": ("controller", "reach", ("corrected", "raw")),

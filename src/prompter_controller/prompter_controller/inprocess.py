@@ -34,16 +34,24 @@ def default_collocation():
 
 
 def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: int = 1000,
-        world: Optional[World] = None, trace=None, collocation=None) -> dict:
-    """One episode with the oracle plan; returns the episode's record (as the graph runner's).
-    ``search=llm`` asks ``collocation(targets, landmarks)``, by default the collocation core
-    itself (the embedded model and its warm cache), as the graph asks its service."""
+        world: Optional[World] = None, trace=None, collocation=None, parser=None,
+        instructions: str = "goal") -> dict:
+    """One episode; returns the episode's record (as the graph runner's).  The plan is the oracle
+    parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
+    goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
+    landmarks)``, by default the collocation core itself (the embedded model and its warm cache),
+    as the graph asks its service."""
     own = world is None
     world = world or World(profile)
     t0 = time.perf_counter()
     obs = world.reset(scene)
     ep = world.scene.episode
-    plan = expand(Task(ep.task_type, ep.object, ep.parent, ep.mrecep, ep.toggle, ep.sliced)).subtasks
+    truth = expand(Task(ep.task_type, ep.object, ep.parent, ep.mrecep, ep.toggle, ep.sliced))
+    parsed = truth
+    if parser is not None:
+        from prompter_perception.language.parser import join
+        parsed = parser.parse(join(ep.instruction, ep.high_descs if instructions == "goal+steps" else ())).task
+    plan = parsed.subtasks
     smap = SemanticMap(camera_height=profile.camera.height)
     if params.search == "llm" and collocation is None:
         collocation = default_collocation()
@@ -75,15 +83,20 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
               "conditions_total": goal.total, "steps": world.obs.steps, "expert_steps": ep.expert_len,
               "failed_actions": world.obs.failed_actions, "collisions": world.collisions,
               "enclosed_classes": enclosed_classes(world.scene), "task_type": ep.task_type, "reason": reason,
-              "wall_s": time.perf_counter() - t0}
+              "plan_correct": _fields(parsed) == _fields(truth), "wall_s": time.perf_counter() - t0}
     if own:
         world.close()
     return record
 
 
+def _fields(task: Task) -> tuple:
+    return (task.task_type, task.object_target, task.parent_target, task.mrecep_target, task.toggle_target,
+            task.sliced)
+
+
 def main(argv=None) -> int:
     """``prompter-inprocess``: the benchmark's episodes through the cores in one process, no
-    DDS (gt vision and oracle language only); prints the metrics and steps/s, so the graph's
+    DDS (gt vision; oracle or learned language); prints the metrics and steps/s, so the graph's
     cost can be read as a ratio against it on the same episodes."""
     import argparse
     import json
@@ -101,16 +114,18 @@ def main(argv=None) -> int:
     ap.add_argument("--split", default=None)
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile")
+                    help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile, language, "
+                         "instructions")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
     a = ap.parse_args(argv)
     try:
         sets = parse_sets(a.set)
-        unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen", "profile"}
+        unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
+                                   "profile", "language", "instructions"}
         if unsupported:
-            raise SwitchError(f"not in process: {', '.join(sorted(unsupported))} (gt vision, oracle language only)")
+            raise SwitchError(f"not in process: {', '.join(sorted(unsupported))} (gt vision only)")
         profile = load_profile(sets.get("profile", "alfred_agent"))
         source = episodes.make_source(a.scenes, a.alfred_root or None)
         ids = episodes.episode_ids(source, a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"), a.episodes)
@@ -122,6 +137,10 @@ def main(argv=None) -> int:
                           explore_unseen=sets.get("explore_unseen", "on") == "on",
                           inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
     collocation = default_collocation() if params.search == "llm" else None
+    parser = None
+    if sets.get("language", "learned") == "learned":      # the language node's default mode
+        from prompter_perception.language.parser import LearnedParser
+        parser = LearnedParser()
     world, records = World(profile), []
     if a.out:
         Path(a.out).mkdir(parents=True, exist_ok=True)
@@ -129,7 +148,8 @@ def main(argv=None) -> int:
     t0 = time.monotonic()
     try:
         for eid in ids:
-            rec = run(source.load(eid), profile, params, world=world, collocation=collocation)
+            rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
+                      instructions=sets.get("instructions", "goal"))
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

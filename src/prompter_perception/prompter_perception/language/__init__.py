@@ -1,0 +1,1 @@
+"""Instruction parsing learned from ALFRED: data, network, parser, training and evaluation."""
