@@ -22,4 +22,4 @@ def test_episodes_in_process_print_the_benchmark_line_and_write_a_comparable_run
 
 def test_a_switch_the_cores_cannot_honour_is_refused(capsys):
     assert main(["--set", "vision=noisy"]) == 2
-    assert "gt vision, oracle language only" in capsys.readouterr().err
+    assert "gt vision only" in capsys.readouterr().err

@@ -87,19 +87,21 @@ def rule_tuples(classes: Dict[str, List[str]]) -> set:
     for t in classes["task_type"]:
         for o in objects:
             if t == "look_at_obj_in_light":
-                out.add((t, o, "", "", "False"))
+                if "" in classes["parent_target"] and "" in classes["mrecep_target"] and "False" in classes["sliced"]:
+                    out.add((t, o, "", "", "False"))
                 continue
             need = needs.get(t)
             if need and o not in need[1]:
                 continue
-            sliced = ["False"] + (["True"] if o in V.SLICEABLE and t != "pick_two_obj_and_place" else [])
+            sliced = [v for v in ("False", "True") if v in classes["sliced"]
+                      and (v == "False" or (o in V.SLICEABLE and t != "pick_two_obj_and_place"))]
             for p in parents:
                 if not V.can_place(o, p, generator=True) or (need and p == need[0]):
                     continue
                 if t == "pick_and_place_with_movable_recep":
                     out.update((t, o, p, m, s) for m in mreceps for s in sliced
                                if V.can_place(o, m, generator=True) and V.can_place(m, p, generator=True))
-                else:
+                elif "" in classes["mrecep_target"]:
                     out.update((t, o, p, "", s) for s in sliced)
     return out
 
