@@ -148,8 +148,14 @@ class Graph:
     READERS = {"camera/depth/image_raw": 1, "perception/depth/image_raw": 2, "perception/instances/labels": 2,
                "camera/pose": 2, "agent/pose": 1, "semantic_map": 1}
 
+    # and a node is in the graph before its services are: the learned parser creates
+    # language/parse only once its model is loaded (seconds on a loaded machine)
+    SERVICES = ("/language/parse", "/llm/collocation", "/sim/reset_episode", "/sim/evaluate_episode")
+
     def _wired(self, node) -> bool:
-        return all(node.count_subscribers(t) >= n for t, n in self.READERS.items())
+        served = {name for name, _types in node.get_service_names_and_types()}
+        return all(node.count_subscribers(t) >= n for t, n in self.READERS.items()) \
+            and all(s in served for s in self.SERVICES)
 
     def stop(self, timeout: float = 20.0):
         """SIGTERM to every node, then SIGKILL to any still running after ``timeout`` (a node on a
