@@ -45,3 +45,16 @@ def test_every_task_type_expands_with_known_classes_and_actions():
 def test_inconsistent_parses_are_refused_with_a_reason(task, why):
     with pytest.raises(TemplateError, match=why):
         expand(task)
+
+
+def test_goal_rules_are_alfreds_generator_rules():
+    from prompter_common.task_templates import goal_allows, slicing_allowed
+    assert goal_allows("pick_and_place_simple", "SoapBar", "SinkBasin")
+    assert not goal_allows("pick_and_place_simple", "SoapBar", "SinkBasin", "Plate")     # no carrier in a simple goal
+    assert not goal_allows("pick_heat_then_place_in_recep", "Apple", "Microwave")         # the station is not the goal
+    assert not goal_allows("pick_cool_then_place_in_recep", "CellPhone", "CounterTop")    # a phone is not cooled
+    assert goal_allows("pick_and_place_with_movable_recep", "Apple", "DiningTable", "Plate")
+    assert goal_allows("look_at_obj_in_light", "Bowl") and not goal_allows("look_at_obj_in_light", "Bowl", "Desk")
+    assert slicing_allowed("pick_heat_then_place_in_recep", "Apple", "CounterTop")
+    assert not slicing_allowed("pick_two_obj_and_place", "Apple", "CounterTop")
+    assert not slicing_allowed("pick_and_place_simple", "Mug", "CounterTop")

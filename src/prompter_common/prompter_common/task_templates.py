@@ -30,6 +30,34 @@ class TemplateError(ValueError):
     pass
 
 
+# the appliance each transforming task goes through, and the classes it can transform
+STATIONS = {"pick_clean_then_place_in_recep": ("SinkBasin", V.CLEANABLE),
+            "pick_heat_then_place_in_recep": ("Microwave", V.HEATABLE),
+            "pick_cool_then_place_in_recep": ("Fridge", V.COOLABLE)}
+
+
+def goal_allows(task_type: str, obj: str, parent: str = "", mrecep: str = "") -> bool:
+    """Whether ALFRED's task generator could pose this goal, by its class rules alone (its
+    generator's placement table, not every placement its simulator accepted)."""
+    if task_type == "look_at_obj_in_light":
+        return not parent and not mrecep
+    station = STATIONS.get(task_type)
+    if (station and (obj not in station[1] or parent == station[0])) or not parent \
+            or not V.can_place(obj, parent, generator=True):
+        return False
+    if task_type == "pick_and_place_with_movable_recep":
+        return bool(mrecep) and V.can_place(obj, mrecep, generator=True) and V.can_place(mrecep, parent, generator=True)
+    return not mrecep
+
+
+def slicing_allowed(task_type: str, obj: str, parent: str = "", mrecep: str = "") -> bool:
+    """Whether the goal may ask for a slice of ``obj``: a sliceable object whose slice goes
+    where the goal puts it (never in look-at or two-object goals)."""
+    piece = obj + "Sliced"
+    return (task_type not in ("look_at_obj_in_light", "pick_two_obj_and_place") and obj in V.SLICEABLE
+            and piece in V.PICKUPABLE and all(V.can_place(piece, r, generator=True) for r in (parent, mrecep) if r))
+
+
 def _put(recep: str) -> List[Subtask]:
     if recep in V.OPENABLE:
         return [(recep, "OpenObject"), (recep, "PutObject"), (recep, "CloseObject")]

@@ -13,6 +13,7 @@ from prompter_common.camera import quaternion_to_rotation
 from prompter_common.profile import RobotProfile
 from prompter_common.task_templates import Task, expand
 from prompter_mapping.semantic_map import SemanticMap
+from prompter_sim_bridge.failure_modes import PLAN_FIELDS, plan_matches
 from prompter_sim_bridge.goals import enclosed_classes, evaluate
 from prompter_sim_bridge.world.scene import Scene
 from prompter_sim_bridge.world.world import World
@@ -83,15 +84,15 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
               "conditions_total": goal.total, "steps": world.obs.steps, "expert_steps": ep.expert_len,
               "failed_actions": world.obs.failed_actions, "collisions": world.collisions,
               "enclosed_classes": enclosed_classes(world.scene), "task_type": ep.task_type, "reason": reason,
-              "plan_correct": _fields(parsed) == _fields(truth), "wall_s": time.perf_counter() - t0}
+              "plan_correct": plan_matches(_fields(parsed), _fields(truth)), "wall_s": time.perf_counter() - t0}
     if own:
         world.close()
     return record
 
 
-def _fields(task: Task) -> tuple:
-    return (task.task_type, task.object_target, task.parent_target, task.mrecep_target, task.toggle_target,
-            task.sliced)
+def _fields(task: Task) -> dict:
+    """A task's parse as the graph runner records it, for the same comparison."""
+    return {f: getattr(task, f) for f in PLAN_FIELDS}
 
 
 def main(argv=None) -> int:

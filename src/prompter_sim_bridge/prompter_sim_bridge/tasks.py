@@ -15,7 +15,7 @@ import numpy as np
 
 from prompter_common import vocabulary as V
 from prompter_common.profile import load_profile
-from prompter_common.task_templates import Task
+from prompter_common.task_templates import STATIONS, Task, goal_allows, slicing_allowed
 
 from .expert import Expert, ExpertError, Plan
 from .goals import evaluate
@@ -70,23 +70,16 @@ def sample_task(scene: Scene, task_type: str, rng) -> Optional[tuple]:
         if task_type == "look_at_obj_in_light":
             options += [Task(task_type, obj, toggle_target=lamp) for lamp in lamps]
             continue
-        needs = {"pick_clean_then_place_in_recep": ("SinkBasin", V.CLEANABLE),
-                 "pick_heat_then_place_in_recep": ("Microwave", V.HEATABLE),
-                 "pick_cool_then_place_in_recep": ("Fridge", V.COOLABLE)}.get(task_type)
-        if needs and (needs[0] not in recs or obj not in needs[1]):
+        station = STATIONS.get(task_type)
+        if station and (station[0] not in recs or obj not in station[1]):
             continue
         if task_type == "pick_two_obj_and_place" and len(_free_instances(scene, obj)) < 2:
             continue
         for parent in sorted(recs):
-            # goals use ALFRED's generator's table, not the placements its simulator also accepted
-            if not V.can_place(obj, parent, generator=True) or parent == (needs or ("",))[0]:
-                continue
             if task_type == "pick_and_place_with_movable_recep":
-                for m in sorted(V.MOVABLE_RECEPTACLES):
-                    if (_free_instances(scene, m) and V.can_place(obj, m, generator=True)
-                            and V.can_place(m, parent, generator=True)):
-                        options.append(Task(task_type, obj, parent, mrecep_target=m))
-            else:
+                options += [Task(task_type, obj, parent, mrecep_target=m) for m in sorted(V.MOVABLE_RECEPTACLES)
+                            if _free_instances(scene, m) and goal_allows(task_type, obj, parent, m)]
+            elif goal_allows(task_type, obj, parent):
                 options.append(Task(task_type, obj, parent))
     # a goal already met at the start is no task
     options = [t for t in options if not any(o.parent in {r.id for r in scene.receptacles if r.cls == t.parent_target}
@@ -95,10 +88,8 @@ def sample_task(scene: Scene, task_type: str, rng) -> Optional[tuple]:
         return None
     task = options[int(rng.integers(len(options)))]
     knives = [o for o in ("Knife", "ButterKnife") if _free_instances(scene, o)]
-    piece = task.object_target + "Sliced"
-    if (knives and "CounterTop" in recs and task.object_target in V.SLICEABLE and piece in V.PICKUPABLE
-            and task.task_type not in ("look_at_obj_in_light", "pick_two_obj_and_place")
-            and all(V.can_place(piece, r, generator=True) for r in (task.parent_target, task.mrecep_target) if r)
+    if (knives and "CounterTop" in recs
+            and slicing_allowed(task.task_type, task.object_target, task.parent_target, task.mrecep_target)
             and rng.random() < SLICED_SHARE):
         task.sliced = True
     targets = _targets(scene, task)

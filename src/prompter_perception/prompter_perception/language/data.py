@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, List, Tuple
+from typing import List, Tuple
 
 FIELDS = ("task_type", "object_target", "parent_target", "mrecep_target", "sliced")
 HEADS = FIELDS + ("toggle_target",)
@@ -77,6 +77,3 @@ def load_split(alfred_root, split: str) -> List[Example]:
         out.extend(examples_of(traj, f"{path.parent.parent.name}/{path.parent.name}"))
     return out
 
-
-def steps_text(steps: Iterable[str]) -> str:
-    return " ".join(s for s in steps if s)

@@ -74,35 +74,21 @@ class Labels:
 
 
 def rule_tuples(classes: Dict[str, List[str]]) -> set:
-    """Every (task, object, parent, movable receptacle, sliced) ALFRED's task generator allows,
-    over the classes the heads know (the rules of prompter_sim_bridge's procedural tasks)."""
+    """Every (task, object, parent, movable receptacle, sliced) ALFRED's task rules allow
+    (``task_templates.goal_allows``, the same rules the procedural tasks are drawn by), over the
+    values the heads know."""
     from prompter_common import vocabulary as V
-    needs = {"pick_clean_then_place_in_recep": ("SinkBasin", V.CLEANABLE),
-             "pick_heat_then_place_in_recep": ("Microwave", V.HEATABLE),
-             "pick_cool_then_place_in_recep": ("Fridge", V.COOLABLE)}
+    from prompter_common.task_templates import goal_allows, slicing_allowed
     objects = [o for o in classes["object_target"] if o in V.PICKUPABLE]
-    parents = [p for p in classes["parent_target"] if p]
-    mreceps = [m for m in classes["mrecep_target"] if m]
     out = set()
     for t in classes["task_type"]:
         for o in objects:
-            if t == "look_at_obj_in_light":
-                if "" in classes["parent_target"] and "" in classes["mrecep_target"] and "False" in classes["sliced"]:
-                    out.add((t, o, "", "", "False"))
-                continue
-            need = needs.get(t)
-            if need and o not in need[1]:
-                continue
-            sliced = [v for v in ("False", "True") if v in classes["sliced"]
-                      and (v == "False" or (o in V.SLICEABLE and t != "pick_two_obj_and_place"))]
-            for p in parents:
-                if not V.can_place(o, p, generator=True) or (need and p == need[0]):
-                    continue
-                if t == "pick_and_place_with_movable_recep":
-                    out.update((t, o, p, m, s) for m in mreceps for s in sliced
-                               if V.can_place(o, m, generator=True) and V.can_place(m, p, generator=True))
-                elif "" in classes["mrecep_target"]:
-                    out.update((t, o, p, "", s) for s in sliced)
+            for p in classes["parent_target"]:
+                for m in classes["mrecep_target"]:
+                    if not goal_allows(t, o, p, m):
+                        continue
+                    out.update((t, o, p, m, s) for s in classes["sliced"]
+                               if s == "False" or slicing_allowed(t, o, p, m))
     return out
 
 

@@ -25,7 +25,7 @@ MAX_CHARS = 4000           # far beyond MAX_TOKENS word pieces; bounds the token
 LAMPS = ("DeskLamp", "FloorLamp")
 # log-probability bonus of a tuple ALFRED's annotators asked for over one only the rules allow:
 # measured with the shipped weights on valid_seen goal-only / on 300 procedural instructions over
-# every allowed tuple: 0 -> 80.4% / 77.0%, 1 -> 81.3% / 71.3%, seen tuples only -> 81.6% / 35.0%
+# every allowed tuple: 0 -> 80.4% / 75.0%, 1 -> 81.3% / 70.3%, seen tuples only -> 81.6% / 37.7%
 SEEN_BONUS = 1.0
 
 
