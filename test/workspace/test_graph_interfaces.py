@@ -5,13 +5,12 @@ from helpers import call, wait_for
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.msg import ControllerStatus, InstanceLabel, InstanceLabels
 from prompter_interfaces.srv import GetCollocation
-from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
 from prompter_common import vocabulary as V
 from prompter_common.conversions import from_image, to_image
-from prompter_common.node_support import FRAMES, LATCHED
+from prompter_common.node_support import FRAMES, LATCHED, LockedActionClient
 from prompter_controller.controller_node import ControllerNode
 from prompter_llm.collocation_node import CollocationNode
 from prompter_perception.vision_node import VisionNode
@@ -62,7 +61,7 @@ def test_controller_reports_why_it_gives_up_when_language_is_down(graph):
     client = graph.client_node()
     statuses = []
     client.create_subscription(ControllerStatus, "controller/status", statuses.append, LATCHED)
-    action = ActionClient(client, FollowInstruction, "follow_instruction")
+    action = LockedActionClient(client, FollowInstruction, "follow_instruction")
     assert action.wait_for_server(timeout_sec=10)
     handle = result_of(action.send_goal_async(FollowInstruction.Goal(instruction="put an apple in the fridge")))
     result = result_of(handle.get_result_async(), timeout=15).result

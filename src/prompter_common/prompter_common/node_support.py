@@ -15,6 +15,7 @@ from typing import Callable
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.action import ActionClient
 from rclpy.executors import (ConditionReachedException, ExternalShutdownException, MultiThreadedExecutor,
                              ShutdownException, TimeoutException)
 from rclpy.signals import SignalHandlerOptions
@@ -118,6 +119,39 @@ class QueueOnceExecutor(MultiThreadedExecutor):
             if future.done():
                 self._futures.remove(future)
                 future.result()  # raise any exceptions
+
+
+class LockedActionClient(ActionClient):
+    """rclpy 7.1's ActionClient with its requests registered before their answers are read.
+
+    rclpy sends a goal (cancel, result) request and only then files its future under the
+    request's sequence number. An executor thread that takes the answer in between finds no
+    future, logs "Ignoring unexpected goal response" and the caller waits for ever
+    (ros2/rclpy#1123, fixed upstream after Jazzy's 7.1.6). Seen 4 times in 200 benchmark
+    episodes, each after a short episode. Here sending and filing hold one lock, and reading
+    an answer waits for it.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._filing = threading.Lock()
+
+    def send_goal_async(self, *args, **kwargs):
+        with self._filing:
+            return super().send_goal_async(*args, **kwargs)
+
+    def _cancel_goal_async(self, goal_handle):
+        with self._filing:
+            return super()._cancel_goal_async(goal_handle)
+
+    def _get_result_async(self, goal_handle):
+        with self._filing:
+            return super()._get_result_async(goal_handle)
+
+    async def execute(self, taken_data):
+        with self._filing:  # a request whose answer was just taken has been filed once this opens
+            pass
+        await super().execute(taken_data)
 
 
 POLL_S = 0.2   # how often the spin loop looks at the stop flag

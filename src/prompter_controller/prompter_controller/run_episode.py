@@ -16,11 +16,10 @@ from typing import Callable, Optional
 import rclpy
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
-from rclpy.action import ActionClient
 from std_srvs.srv import Trigger
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
-from prompter_common.node_support import QueueOnceExecutor
+from prompter_common.node_support import LockedActionClient, QueueOnceExecutor
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, failure_mode, plan_matches
 
 
@@ -52,7 +51,7 @@ def _client(node, kind, name):
     """One client per service and node, kept on the node (not one per call, which piles up)."""
     clients = node.__dict__.setdefault("_prompter_clients", {})
     if name not in clients:
-        clients[name] = ActionClient(node, kind, name) if kind is FollowInstruction else node.create_client(kind, name)
+        clients[name] = LockedActionClient(node, kind, name) if kind is FollowInstruction else node.create_client(kind, name)
     return clients[name]
 
 
