@@ -34,6 +34,8 @@ OFF = 1 << 30              # keeps global cell indices positive inside an overla
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
 STASH_MARGIN = 0.15        # how far outside a receptacle's seen box a stashed object may show, m
 REACH_SLACK = 0.1          # beyond reach by more than this: never worth an interaction, m
+REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness of the depth, m
+MIN_REACH = 0.3            # ... but never closer than this, m
 GOALS_PER_STEP = 8         # search goals one step may rule out (unapproachable ones) before it turns
 
 
@@ -193,7 +195,7 @@ class Policy:
         self.probe: Optional[int] = None       # index of an inserted 'open a container' subtask
         self.stand = None                      # the standing pose being walked to (committed)
         self.stand_planner = ""
-        self.retries, self.offset_extra = 0, 0.0
+        self.retries, self.offset_extra, self.reach_short = 0, 0.0, 0.0
         self.placed: set = set()               # instances already put in the final receptacle
         self.opened: set = set()               # instances this robot opened and has not closed
         self.held: Optional[Tuple[int, str]] = None
@@ -272,6 +274,10 @@ class Policy:
                 return
             if "hit the robot" in message:
                 self.offset_extra += 0.25       # stand further back from the door next time
+            if "out of reach" in message:
+                # the target is further than the depth said (learned depth errs): come closer
+                self.reach_short += REACH_SHORTFALL
+                self.stand = None
             if self.retries > self.p.interaction_retries:
                 if self.k == self.probe:
                     self._drop_probe()
@@ -310,7 +316,7 @@ class Policy:
         self._new_subtask()
 
     def _new_subtask(self):
-        self.retries, self.offset_extra, self.goal = 0, 0.0, None
+        self.retries, self.offset_extra, self.reach_short, self.goal = 0, 0.0, 0.0, None
         self.search_goals, self.place, self.stand, self.pending = 0, None, None, []
         self.visits = {}
 
@@ -354,7 +360,8 @@ class Policy:
         gap = LA.reach_distance(pts, (x, y))
         dist = gap if self.p.reach == "corrected" else LA.raw_reach_distance(mask, frame.depth)
         near = self._offset(action)
-        if dist <= self.profile.arm.reach and gap >= near:
+        reach = max(MIN_REACH, self.profile.arm.reach - self.reach_short)
+        if dist <= reach and gap >= near:
             return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                             message=f"{cls} at {dist:.2f} m")
         profile = self.profile
@@ -364,7 +371,7 @@ class Policy:
             profile = profile.model_copy(update={"interaction": interaction})
         if self.stand is None or self.stand_planner != "local_adjustment":
             self.stand = LA.standing_pose(pts, traversable, world.grid, frame.pose, frame.horizon_deg, profile,
-                                          action, offset=self.p.interaction_offset, mode=self.p.reach)
+                                          action, offset=self.p.interaction_offset, mode=self.p.reach, reach=reach)
             self.stand_planner = "local_adjustment"
             self.pending = []
         if self.pending:
@@ -373,10 +380,10 @@ class Policy:
             d = self._go_to_stand(frame, world, traversable)
             if d is not None:
                 return d
-        if dist > self.profile.arm.reach:  # no pose known: walk towards the target's nearest point
+        if dist > reach:  # no pose known: walk towards the target's nearest point
             nearest = pts[np.argmin(np.hypot(pts[:, 0] - x, pts[:, 1] - y)), :2]
             plan = NAV.plan_path(traversable, world.grid.cell(x, y), world.grid.cell(*nearest), world.grid,
-                                 goal_radius_m=max(0.3, self.profile.arm.reach - 0.3))
+                                 goal_radius_m=max(0.3, reach - 0.3))
             step = NAV.next_action(frame.pose, plan, self.profile) if plan is not None else None
             if step is not None:
                 return self._move(step, "local_adjustment", plan, f"closer to the {cls}")
