@@ -92,3 +92,27 @@ def test_a_search_goal_the_robot_cannot_approach_is_ruled_out_not_circled():
     eid = "pick_clean_then_place_in_recep-ButterKnife-None-Drawer-30/trial_T20190908_052007_212776:0"
     rec = run(src.load(eid), load_profile("alfred_agent"), PolicyParams(), max_steps=200)
     assert rec["success"] and rec["failed_actions"] == 0, rec
+
+
+def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
+    # Learned depth can put a cabinet within reach that is not: the simulator's "out of reach"
+    # must not be answered by the same call from the same place (ten failures end an episode).
+    from prompter_common.camera import Intrinsics, optical_rotation
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Decision, Frame
+    prof = load_profile("alfred_agent")
+    cam = prof.camera
+    policy = Policy(prof, PolicyParams(search="uniform"))
+    policy.reset([("Cabinet", "OpenObject")])
+    policy.pending = []
+    depth = np.full((cam.height_px, cam.width), 1.3, np.float32)   # the cabinet believed 1.3 m away
+    inst = np.zeros((cam.height_px, cam.width), np.int32)
+    inst[100:200, 100:200] = 5
+    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 0.0),
+                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 0.0)
+    world = view((-2.0, -2.0), shape=(80, 80))
+    first = policy.decide(frame, world)
+    assert first.action == "OpenObject"
+    policy.feedback(first, False, "OpenObject: Cabinet is out of reach (1.80 m > 1.5 m)", frame, world)
+    second = policy.decide(frame, world)
+    assert second.action != "OpenObject" and second.planner == "local_adjustment"
