@@ -6,7 +6,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={'': ['data/*', 'data/language/*']},
+    package_data={'': ['data/*', 'data/language/*', 'data/vision/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -24,6 +24,8 @@ setup(
             'prompter-language-train = prompter_perception.language.train:main',
             'prompter-language-eval = prompter_perception.language.evaluate:main',
             'prompter-language-parse = prompter_perception.language.parser:main',
+            'prompter-vision-train = prompter_perception.vision.train:main',
+            'prompter-vision-eval = prompter_perception.vision.evaluate:main',
         ],
     },
 )

@@ -24,6 +24,7 @@ setup(
             'prompter-sim-bench = prompter_sim_bridge.bench:main',
             'prompter-sim-show = prompter_sim_bridge.show:main',
             'prompter-sim-episodes = prompter_sim_bridge.list_episodes:main',
+            'prompter-vision-dataset = prompter_sim_bridge.vision_dataset:main',
         ],
     },
 )

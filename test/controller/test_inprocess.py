@@ -22,4 +22,6 @@ def test_episodes_in_process_print_the_benchmark_line_and_write_a_comparable_run
 
 def test_a_switch_the_cores_cannot_honour_is_refused(capsys):
     assert main(["--set", "vision=noisy"]) == 2
-    assert "gt vision only" in capsys.readouterr().err
+    assert "vision=noisy is not in process" in capsys.readouterr().err
+    assert main(["--set", "noise_strength=0.3"]) == 2
+    assert "not in process: noise_strength" in capsys.readouterr().err

@@ -45,3 +45,34 @@ def test_noisy_vision_degrades_each_frame_and_keeps_its_stamp(graph):
         assert noisy.shape == truth.shape and np.abs(noisy - truth)[valid].mean() > 1e-3
         ids = set(np.unique(from_image(got["perception_inst"][s], "32SC1")).tolist()) - {0}
         assert ids == {lab.id for lab in got["labels"][s].labels}      # labels and image agree
+
+
+def test_learned_vision_sees_the_rgb_frame_alone_and_keeps_its_stamp(graph):
+    """vision:=learned: depth, instances and labels from camera/color/image_raw, as a robot without
+    a depth camera or an oracle has; the simulator's depth is there only to compare with."""
+    graph.add(SimBridgeNode)
+    graph.add(VisionNode, parameter_overrides=[Parameter("mode", value="learned")])
+    client = graph.client_node()
+    got = {"camera": {}, "perception": {}, "labels": {}, "perception_inst": {}}
+    stamp = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)   # noqa: E731
+    for topic, kind, key in [("camera/depth/image_raw", Image, "camera"),
+                             ("perception/depth/image_raw", Image, "perception"),
+                             ("perception/instances/image_raw", Image, "perception_inst"),
+                             ("perception/instances/labels", InstanceLabels, "labels")]:
+        client.create_subscription(kind, topic, lambda m, key=key: got[key].__setitem__(stamp(m), m), FRAMES)
+    reset = client.create_client(ResetEpisode, "sim/reset_episode")
+    act = client.create_client(ExecuteAction, "sim/execute_action")
+    assert call(reset, ResetEpisode.Request(episode_id="procedural/Kitchen/100001"), timeout=30).success
+    for _ in range(3):
+        assert call(act, ExecuteAction.Request(action="RotateLeft")).success
+    both = lambda: [s for s in got["perception"] if s in got["camera"] and s in got["labels"]  # noqa: E731
+                    and s in got["perception_inst"]]
+    wait_for(lambda: len(both()) >= 3, timeout=30)
+    for s in both():
+        truth = from_image(got["camera"][s], "32FC1")
+        seen = from_image(got["perception"][s], "32FC1")
+        assert seen.shape == truth.shape
+        assert np.median(np.abs(seen - truth) / truth) < 0.25       # metric depth from RGB alone
+        ids = set(np.unique(from_image(got["perception_inst"][s], "32SC1")).tolist()) - {0}
+        assert ids == {lab.id for lab in got["labels"][s].labels}
+    assert any(len(got["labels"][s].labels) for s in both())

@@ -24,7 +24,7 @@ NODES = (("prompter_sim_bridge", "sim_bridge"), ("prompter_perception", "languag
 
 # switch -> (node that reads it, parameter name, allowed values or None for free values)
 SWITCHES = {
-    "vision": ("vision", "mode", ("gt", "noisy")),
+    "vision": ("vision", "mode", ("gt", "noisy", "learned")),
     "noise_strength": ("vision", "noise_strength", None),
     "language": ("language", "mode", ("learned", "oracle")),
     "search": ("controller", "search", ("llm", "uniform", "random")),

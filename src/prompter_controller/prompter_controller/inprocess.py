@@ -1,4 +1,5 @@
-"""The cores wired together without DDS: world -> (gt) perception -> semantic map -> policy.
+"""The cores wired together without DDS: world -> perception (gt, or the learned network on
+the RGB frame) -> semantic map -> policy.
 
 The graph is the product; this runs the same cores in one process, for fast debugging and
 to measure what DDS costs (the benchmark compares steps/s against it). The map is handed to
@@ -21,9 +22,15 @@ from prompter_sim_bridge.world.world import World
 from .policy import Frame, MapView, Policy, PolicyParams
 
 
-def frame_of(obs, intrinsics) -> Frame:
+def frame_of(obs, intrinsics, perceiver=None) -> Frame:
+    """The policy's frame: the simulator's depth and instances, or with ``perceiver`` (a
+    vision.model.Perceiver) what the network makes of the RGB image."""
     position, q = obs.camera_pose
-    return Frame(obs.depth, obs.instances, obs.labels, position, quaternion_to_rotation(q), intrinsics,
+    depth, instances, labels = obs.depth, obs.instances, obs.labels
+    if perceiver is not None:
+        depth, instances, found = perceiver(obs.rgb, quaternion_to_rotation(q))
+        labels = {i: c for i, c, _score in found}
+    return Frame(depth, instances, labels, position, quaternion_to_rotation(q), intrinsics,
                  obs.agent_pose, obs.horizon_deg)
 
 
@@ -36,12 +43,12 @@ def default_collocation():
 
 def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: int = 1000,
         world: Optional[World] = None, trace=None, collocation=None, parser=None,
-        instructions: str = "goal") -> dict:
+        instructions: str = "goal", perceiver=None) -> dict:
     """One episode; returns the episode's record (as the graph runner's).  The plan is the oracle
     parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
     goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
     landmarks)``, by default the collocation core itself (the embedded model and its warm cache),
-    as the graph asks its service."""
+    as the graph asks its service. ``perceiver`` replaces gt vision by the learned network."""
     own = world is None
     world = world or World(profile)
     t0 = time.perf_counter()
@@ -60,8 +67,8 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     policy.reset(plan, smap.resolution)
     steps, reason = 0, ""
     while steps < max_steps:
-        frame = frame_of(obs, world.intrinsics)
-        smap.update(obs.depth, obs.instances, obs.labels, frame.camera_position, frame.camera_rotation,
+        frame = frame_of(obs, world.intrinsics, perceiver)
+        smap.update(frame.depth, frame.instances, frame.labels, frame.camera_position, frame.camera_rotation,
                     world.intrinsics)
         origin, grids = smap.snapshot()
         view = MapView.from_occupancy(origin, smap.resolution, grids)
@@ -97,7 +104,7 @@ def _fields(task: Task) -> dict:
 
 def main(argv=None) -> int:
     """``prompter-inprocess``: the benchmark's episodes through the cores in one process, no
-    DDS (gt vision; oracle or learned language); prints the metrics and steps/s, so the graph's
+    DDS (gt or learned vision; oracle or learned language); prints the metrics and steps/s, so the graph's
     cost can be read as a ratio against it on the same episodes."""
     import argparse
     import json
@@ -116,7 +123,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile, language, "
-                         "instructions")
+                         "instructions, vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
@@ -124,9 +131,11 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "profile", "language", "instructions"}
+                                   "profile", "language", "instructions", "vision"}
         if unsupported:
-            raise SwitchError(f"not in process: {', '.join(sorted(unsupported))} (gt vision only)")
+            raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
+        if sets.get("vision", "gt") not in ("gt", "learned"):
+            raise SwitchError(f"vision={sets['vision']} is not in process (gt or learned)")
         profile = load_profile(sets.get("profile", "alfred_agent"))
         source = episodes.make_source(a.scenes, a.alfred_root or None)
         ids = episodes.episode_ids(source, a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"), a.episodes)
@@ -142,6 +151,10 @@ def main(argv=None) -> int:
     if sets.get("language", "learned") == "learned":      # the language node's default mode
         from prompter_perception.language.parser import LearnedParser
         parser = LearnedParser()
+    perceiver = None
+    if sets.get("vision", "gt") == "learned":
+        from prompter_perception.vision.model import Perceiver
+        perceiver = Perceiver(profile)
     world, records = World(profile), []
     if a.out:
         Path(a.out).mkdir(parents=True, exist_ok=True)
@@ -150,7 +163,7 @@ def main(argv=None) -> int:
     try:
         for eid in ids:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
-                      instructions=sets.get("instructions", "goal"))
+                      instructions=sets.get("instructions", "goal"), perceiver=perceiver)
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

@@ -3,8 +3,11 @@
 Mode ``gt`` passes the simulator's depth and instance ids through with their labels (the
 paper's "+ gt vision").  Mode ``noisy`` degrades them with the seeded error model of
 ``noisy.py`` (parameter ``noise_strength``, 0 to 1): the three inputs of one frame are paired by
-their header stamp and the three outputs published together.  Each output keeps its input's
-header, so consumers can pair them.
+their header stamp and the three outputs published together.  Mode ``learned`` reads only the
+RGB frame (``camera/color/image_raw``) and the camera's pose (``camera/pose``, for its height and
+tilt: a robot knows them from its joints), paired by stamp, and runs the network of
+``vision/model.py``: depth, instances and labels from RGB, as a real robot must.  Each output keeps its input's header, so
+consumers can pair them.
 """
 from __future__ import annotations
 
@@ -12,15 +15,17 @@ import sys
 from collections import OrderedDict
 
 from prompter_interfaces.msg import InstanceLabel, InstanceLabels
+from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
+from prompter_common.camera import quaternion_to_rotation
 from prompter_common.conversions import ImageError, from_image, to_image
-from prompter_common.node_support import FRAMES, ConfigError, choice, declare, main_for
+from prompter_common.node_support import FRAMES, ConfigError, choice, declare, declare_profile, main_for
 
 from .noisy import NoiseModel
 
-MODES = ("gt", "noisy")
+MODES = ("gt", "noisy", "learned")
 PENDING = 8          # frames waiting for their other parts; older ones are dropped
 
 
@@ -33,7 +38,22 @@ class VisionNode(Node):
         self.pub_depth = self.create_publisher(Image, "perception/depth/image_raw", FRAMES)
         self.pub_inst = self.create_publisher(Image, "perception/instances/image_raw", FRAMES)
         self.pub_labels = self.create_publisher(InstanceLabels, "perception/instances/labels", FRAMES)
-        if self.mode == "gt":
+        if self.mode == "learned":
+            weights = declare(self, "weights", "", "mode learned: weights file; empty = the shipped ones.",
+                              read_only=True)
+            threads = declare(self, "threads", 1, "mode learned: CPU threads for the network.", read_only=True)
+            min_score = declare(self, "min_score", 0.0, "mode learned: instances scored lower are dropped.",
+                                read_only=True)
+            from .vision.model import ModelError, Perceiver  # torch loads only in this mode
+            try:
+                self.perceiver = Perceiver(declare_profile(self), weights or None, threads=int(threads),
+                                           min_score=float(min_score))
+            except ModelError as e:
+                raise ConfigError(str(e)) from None
+            self.pending = OrderedDict()
+            self.create_subscription(Image, "camera/color/image_raw", lambda m: self._part("rgb", m, 2), FRAMES)
+            self.create_subscription(PoseStamped, "camera/pose", lambda m: self._part("pose", m, 2), FRAMES)
+        elif self.mode == "gt":
             self.create_subscription(Image, "camera/depth/image_raw", self.pub_depth.publish, FRAMES)
             self.create_subscription(Image, "camera/instances/image_raw", self.pub_inst.publish, FRAMES)
             self.create_subscription(InstanceLabels, "camera/instances/labels", self.pub_labels.publish, FRAMES)
@@ -46,18 +66,33 @@ class VisionNode(Node):
             for topic, kind, key in (("camera/depth/image_raw", Image, "depth"),
                                      ("camera/instances/image_raw", Image, "inst"),
                                      ("camera/instances/labels", InstanceLabels, "labels")):
-                self.create_subscription(kind, topic, lambda msg, key=key: self._part(key, msg), FRAMES)
+                self.create_subscription(kind, topic, lambda msg, key=key: self._part(key, msg, 3), FRAMES)
         self.get_logger().info(f"vision up, mode {self.mode}")
 
-    def _part(self, key: str, msg):
+    def _perceive(self, parts: dict):
+        msg, pose = parts["rgb"], parts["pose"].pose.orientation
+        try:
+            rgb = from_image(msg, "rgb8")
+            rotation = quaternion_to_rotation((pose.x, pose.y, pose.z, pose.w))
+            depth, inst, labels = self.perceiver(rgb, rotation)
+        except (ImageError, ValueError) as e:
+            self.get_logger().error(f"frame dropped: {e}")
+            return
+        self.pub_depth.publish(to_image(depth, "32FC1", msg.header))
+        self.pub_inst.publish(to_image(inst, "32SC1", msg.header))
+        out = InstanceLabels(header=msg.header)
+        out.labels = [InstanceLabel(id=i, class_name=c, score=s) for i, c, s in labels]
+        self.pub_labels.publish(out)
+
+    def _part(self, key: str, msg, needed: int):
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         parts = self.pending.setdefault(stamp, {})
         parts[key] = msg
         while len(self.pending) > PENDING:
             self.pending.popitem(last=False)
-        if len(parts) == 3:
+        if len(parts) == needed:
             del self.pending[stamp]
-            self._degrade(parts)
+            (self._perceive if self.mode == "learned" else self._degrade)(parts)
 
     def _degrade(self, parts: dict):
         try:
