@@ -42,8 +42,10 @@ def test_near_frames_see_more_objects_up_close_than_roaming_ones(made):
 
 
 def test_a_second_run_into_the_same_folder_is_refused_unless_resumed(made, tmp_path, capsys):
-    assert main(["--scenes", "procedural", "--count", "2", "--out", str(made)]) == 2
+    meta = (made / "meta.json").read_text()
+    assert main(["--scenes", "procedural", "--count", "2", "--seed", "7", "--out", str(made)]) == 2
     assert "--resume" in capsys.readouterr().err
+    assert (made / "meta.json").read_text() == meta           # the refused run changed nothing
     src, profile = ProceduralSource(), load_profile("alfred_agent")
     scenes = scene_ids("procedural", "train", 3, "")
     out = tmp_path / "r"
@@ -52,6 +54,10 @@ def test_a_second_run_into_the_same_folder_is_refused_unless_resumed(made, tmp_p
     assert build(out, scenes, src, profile, 2, 0, resume=True, progress=False) == 2
     index = [json.loads(line) for line in (out / "index.jsonl").read_text().splitlines()]
     assert [m["scene_index"] for m in index] == [0, 0, 1, 1, 2, 2]
+    # a shard whose index lines never got written (a kill in between) is dropped and redone
+    (out / "frames-00009.npz").write_bytes((out / "frames-00000.npz").read_bytes())
+    assert build(out, scenes, src, profile, 2, 0, resume=True, progress=False) == 0
+    assert not (out / "frames-00009.npz").exists()
 
 
 def test_train_and_valid_procedural_scenes_never_share_a_layout():

@@ -4,18 +4,18 @@ Mode ``gt`` passes the simulator's depth and instance ids through with their lab
 paper's "+ gt vision").  Mode ``noisy`` degrades them with the seeded error model of
 ``noisy.py`` (parameter ``noise_strength``, 0 to 1): the three inputs of one frame are paired by
 their header stamp and the three outputs published together.  Mode ``learned`` reads only the
-RGB frame (``camera/color/image_raw``) and the camera's pose (``camera/pose``, for its height and
-tilt: a robot knows them from its joints), paired by stamp, and runs the network of
-``vision/model.py``: depth, instances and labels from RGB, as a real robot must.  Each output keeps its input's header, so
-consumers can pair them.
+RGB frame (``camera/color/image_raw``) and the camera's pose (``camera/pose``, for its height
+and tilt: a robot knows them from its joints), paired by stamp, and runs the network of
+``vision/model.py``: depth, instances and labels from RGB, as a real robot must.  Each output
+keeps its input's header, so consumers can pair them.
 """
 from __future__ import annotations
 
 import sys
 from collections import OrderedDict
 
-from prompter_interfaces.msg import InstanceLabel, InstanceLabels
 from geometry_msgs.msg import PoseStamped
+from prompter_interfaces.msg import InstanceLabel, InstanceLabels
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 

@@ -152,13 +152,19 @@ def build(out: Path, scenes: List[str], source, profile, per_scene: int, seed: i
     if done and not resume:
         raise FileExistsError(f"{out} already holds frames; pass --resume to go on, or name another folder")
     start_scene = 0
+    shard = 0
     if done:  # the index says which scene each finished frame came from
-        lines = [json.loads(l) for l in (out / "index.jsonl").read_text().splitlines() if l.strip()]
-        kept = {int(p.stem.split("-")[1]) for p in done}
+        index = out / "index.jsonl"
+        lines = [json.loads(l) for l in index.read_text().splitlines() if l.strip()] if index.is_file() else []
+        listed = {m["shard"] for m in lines}
+        for p in done:   # a shard cut off before its index lines were written is rendered again
+            if int(p.stem.split("-")[1]) not in listed:
+                p.unlink()
+        kept = {int(p.stem.split("-")[1]) for p in done if p.exists()}
         lines = [m for m in lines if m["shard"] in kept]
-        (out / "index.jsonl").write_text("".join(json.dumps(m) + "\n" for m in lines))
+        index.write_text("".join(json.dumps(m) + "\n" for m in lines))
         start_scene = max((m["scene_index"] for m in lines), default=-1) + 1
-    shard = len(done)
+        shard = max(kept, default=-1) + 1
     world = World(profile)
     batch, total = [], 0
     try:
@@ -210,7 +216,9 @@ def main(argv=None) -> int:
         scenes = scene_ids(args.scenes, args.split, args.count, args.alfred_root)
         source = ProceduralSource() if args.scenes == "procedural" else make_source("alfred", args.alfred_root)
         out = Path(args.out)
-        (out / "meta.json").parent.mkdir(parents=True, exist_ok=True)
+        if list(out.glob("frames-*.npz")) and not args.resume:   # before meta.json is touched
+            raise FileExistsError(f"{out} already holds frames; pass --resume to go on, or name another folder")
+        out.mkdir(parents=True, exist_ok=True)
         (out / "meta.json").write_text(json.dumps({
             "classes": ["nothing"] + list(V.OBJECTS), "profile": profile.name, "scenes": args.scenes,
             "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed,
