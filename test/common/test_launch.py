@@ -21,7 +21,7 @@ def test_switches_land_on_the_nodes_that_read_them(tmp_path):
 @pytest.mark.parametrize("item,why", [
     ("search", "expected key=value"), ("speed=3", "unknown switch"), ("search=greedy", "expected one of"),
     ("inflation_radius=-1", "metres >= 0"), ("inflation_radius=wide", "metres >= 0"),
-    ("noise_strength=1.5", "from 0 to 1"), ("vision=learned", "expected one of"),
+    ("noise_strength=1.5", "from 0 to 1"), ("vision=stereo", "expected one of"),
 ])
 def test_bad_switches_are_named(item, why):
     with pytest.raises(SwitchError, match=why):
