@@ -26,3 +26,14 @@ def test_switches_land_on_the_nodes_that_read_them(tmp_path):
 def test_bad_switches_are_named(item, why):
     with pytest.raises(SwitchError, match=why):
         parse_sets([item])
+
+
+def test_a_graph_with_learned_vision_waits_for_readers_of_the_rgb_frame_not_of_the_depth():
+    # the simulator's depth has no reader when the network sees for the robot: waiting for one
+    # kept such a graph from ever counting as up
+    from prompter_common.launch import Graph
+    gt = Graph(node_parameters(None, parse_sets(["vision=gt"]), {})).readers()
+    learned = Graph(node_parameters(None, parse_sets(["vision=learned"]), {})).readers()
+    assert gt["camera/depth/image_raw"] == 1 and "camera/color/image_raw" not in gt
+    assert "camera/depth/image_raw" not in learned and learned["camera/color/image_raw"] == 1
+    assert learned["camera/pose"] == gt["camera/pose"] + 1          # the vision node reads it too

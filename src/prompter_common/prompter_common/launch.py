@@ -101,6 +101,7 @@ class Graph:
         self.dir = tempfile.mkdtemp(prefix="prompter-graph-")
         self.params_file = os.path.join(self.dir, "params.yaml")
         Path(self.params_file).write_text(yaml.safe_dump(parameters))
+        self.parameters = parameters
         self.env = dict(os.environ)
         if domain_id is not None:
             self.env["ROS_DOMAIN_ID"] = str(domain_id)
@@ -138,10 +139,14 @@ class Graph:
             dead = self.dead()
             if dead:
                 raise RuntimeError(f"node died while starting: {dead}")
-            if names <= set(node.get_node_names()) and self._wired(node):
+            missing = sorted(names - set(node.get_node_names()))
+            unwired = self._unwired(node)
+            if not missing and not unwired:
                 return
             time.sleep(0.2)
-        raise RuntimeError(f"nodes not up after {timeout:.0f} s: {', '.join(sorted(names - set(node.get_node_names())))}")
+        raise RuntimeError(f"nodes not up after {timeout:.0f} s: " + "; ".join(
+            ([f"not in the graph: {', '.join(missing)}"] if missing else []) + ([f"waiting for {', '.join(unwired)}"]
+                                                                               if unwired else [])))
 
     # a node being in the graph is not enough: a frame published before the subscribers are
     # matched is lost, so wait until the topics of one step have every reader they need
@@ -152,10 +157,19 @@ class Graph:
     # language/parse only once its model is loaded (seconds on a loaded machine)
     SERVICES = ("/language/parse", "/llm/collocation", "/sim/reset_episode", "/sim/evaluate_episode")
 
-    def _wired(self, node) -> bool:
+    def readers(self) -> Dict[str, int]:
+        """The readers each topic of one step needs in this graph's vision mode."""
+        readers = dict(self.READERS)
+        if self.parameters.get("/vision", {}).get("ros__parameters", {}).get("mode") == "learned":
+            # the network reads the RGB frame and the camera pose, never the simulator's depth
+            del readers["camera/depth/image_raw"]
+            readers.update({"camera/color/image_raw": 1, "camera/pose": 3})
+        return readers
+
+    def _unwired(self, node) -> List[str]:
         served = {name for name, _types in node.get_service_names_and_types()}
-        return all(node.count_subscribers(t) >= n for t, n in self.READERS.items()) \
-            and all(s in served for s in self.SERVICES)
+        return [f"{n} reader(s) of {t}" for t, n in self.readers().items() if node.count_subscribers(t) < n] + \
+            [f"service {s}" for s in self.SERVICES if s not in served]
 
     def stop(self, timeout: float = 20.0):
         """SIGTERM to every node, then SIGKILL to any still running after ``timeout`` (a node on a
