@@ -1,8 +1,8 @@
 """The learned vision network: one small encoder-decoder from the RGB frame to metric depth,
 each pixel's class and the boundaries between instances.
 
-The paper runs a UNet for depth and a Mask R-CNN for instances; on this machine's CPU a Mask
-R-CNN is far from 5 frames/s, so one fully convolutional network does both: a stride-2 stem
+The paper runs a UNet for depth and a Mask R-CNN for instances; to stay well inside 5 frames/s
+on this machine's CPU, one small fully convolutional network does both: a stride-2 stem
 reads the full 300x300 frame, five stride-2 stages give a 1/32 context, and a UNet decoder
 with skips returns to half resolution, where three 1x1 heads predict log depth, the class
 logits and an instance-boundary logit. Besides the RGB channels the network reads a fourth: the
