@@ -15,30 +15,33 @@ from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
 pytestmark = pytest.mark.graph
 
 
-def test_noisy_vision_degrades_each_frame_and_keeps_its_stamp(graph):
+def _frames_by_stamp(graph, mode_parameters, episode_id, n_frames, timeout):
+    """Sim and vision nodes up; reset, turn three times; the frames of which the simulator's depth
+    and all three perception outputs arrived, keyed by stamp."""
     graph.add(SimBridgeNode)
-    graph.add(VisionNode, parameter_overrides=[Parameter("mode", value="noisy"),
-                                               Parameter("noise_strength", value=1.0)])
+    graph.add(VisionNode, parameter_overrides=mode_parameters)
     client = graph.client_node()
     got = {"camera": {}, "perception": {}, "labels": {}, "perception_inst": {}}
     stamp = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)   # noqa: E731
-    client.create_subscription(Image, "camera/depth/image_raw",
-                               lambda m: got["camera"].__setitem__(stamp(m), m), FRAMES)
-    client.create_subscription(Image, "perception/depth/image_raw",
-                               lambda m: got["perception"].__setitem__(stamp(m), m), FRAMES)
-    client.create_subscription(Image, "perception/instances/image_raw",
-                               lambda m: got["perception_inst"].__setitem__(stamp(m), m), FRAMES)
-    client.create_subscription(InstanceLabels, "perception/instances/labels",
-                               lambda m: got["labels"].__setitem__(stamp(m), m), FRAMES)
+    for topic, kind, key in [("camera/depth/image_raw", Image, "camera"),
+                             ("perception/depth/image_raw", Image, "perception"),
+                             ("perception/instances/image_raw", Image, "perception_inst"),
+                             ("perception/instances/labels", InstanceLabels, "labels")]:
+        client.create_subscription(kind, topic, lambda m, key=key: got[key].__setitem__(stamp(m), m), FRAMES)
     reset = client.create_client(ResetEpisode, "sim/reset_episode")
     act = client.create_client(ExecuteAction, "sim/execute_action")
-    assert call(reset, ResetEpisode.Request(episode_id="procedural/Kitchen/0"), timeout=30).success
+    assert call(reset, ResetEpisode.Request(episode_id=episode_id), timeout=30).success
     for _ in range(3):
         assert call(act, ExecuteAction.Request(action="RotateLeft")).success
-    both = lambda: [s for s in got["perception"] if s in got["camera"] and s in got["labels"]  # noqa: E731
-                    and s in got["perception_inst"]]
-    wait_for(lambda: len(both()) >= 2, timeout=15)
-    for s in both():
+    both = lambda: [s for s in got["perception"] if all(s in got[k] for k in got)]  # noqa: E731
+    wait_for(lambda: len(both()) >= n_frames, timeout=timeout)
+    return got, both()
+
+
+def test_noisy_vision_degrades_each_frame_and_keeps_its_stamp(graph):
+    got, stamps = _frames_by_stamp(graph, [Parameter("mode", value="noisy"), Parameter("noise_strength", value=1.0)],
+                                   "procedural/Kitchen/0", 2, 15)
+    for s in stamps:
         truth = from_image(got["camera"][s], "32FC1")
         noisy = from_image(got["perception"][s], "32FC1")
         valid = truth > 0
@@ -50,29 +53,12 @@ def test_noisy_vision_degrades_each_frame_and_keeps_its_stamp(graph):
 def test_learned_vision_sees_the_rgb_frame_alone_and_keeps_its_stamp(graph):
     """vision:=learned: depth, instances and labels from camera/color/image_raw, as a robot without
     a depth camera or an oracle has; the simulator's depth is there only to compare with."""
-    graph.add(SimBridgeNode)
-    graph.add(VisionNode, parameter_overrides=[Parameter("mode", value="learned")])
-    client = graph.client_node()
-    got = {"camera": {}, "perception": {}, "labels": {}, "perception_inst": {}}
-    stamp = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)   # noqa: E731
-    for topic, kind, key in [("camera/depth/image_raw", Image, "camera"),
-                             ("perception/depth/image_raw", Image, "perception"),
-                             ("perception/instances/image_raw", Image, "perception_inst"),
-                             ("perception/instances/labels", InstanceLabels, "labels")]:
-        client.create_subscription(kind, topic, lambda m, key=key: got[key].__setitem__(stamp(m), m), FRAMES)
-    reset = client.create_client(ResetEpisode, "sim/reset_episode")
-    act = client.create_client(ExecuteAction, "sim/execute_action")
-    assert call(reset, ResetEpisode.Request(episode_id="procedural/Kitchen/100001"), timeout=30).success
-    for _ in range(3):
-        assert call(act, ExecuteAction.Request(action="RotateLeft")).success
-    both = lambda: [s for s in got["perception"] if s in got["camera"] and s in got["labels"]  # noqa: E731
-                    and s in got["perception_inst"]]
-    wait_for(lambda: len(both()) >= 3, timeout=30)
-    for s in both():
+    got, stamps = _frames_by_stamp(graph, [Parameter("mode", value="learned")], "procedural/Kitchen/100001", 3, 30)
+    for s in stamps:
         truth = from_image(got["camera"][s], "32FC1")
         seen = from_image(got["perception"][s], "32FC1")
         assert seen.shape == truth.shape
         assert np.median(np.abs(seen - truth) / truth) < 0.25       # metric depth from RGB alone
         ids = set(np.unique(from_image(got["perception_inst"][s], "32SC1")).tolist()) - {0}
         assert ids == {lab.id for lab in got["labels"][s].labels}
-    assert any(len(got["labels"][s].labels) for s in both())
+    assert any(len(got["labels"][s].labels) for s in stamps)
