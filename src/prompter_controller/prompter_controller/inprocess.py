@@ -26,11 +26,12 @@ def frame_of(obs, intrinsics, perceiver=None) -> Frame:
     """The policy's frame: the simulator's depth and instances, or with ``perceiver`` (a
     vision.model.Perceiver) what the network makes of the RGB image."""
     position, q = obs.camera_pose
+    rotation = quaternion_to_rotation(q)
     depth, instances, labels = obs.depth, obs.instances, obs.labels
     if perceiver is not None:
-        depth, instances, found = perceiver(obs.rgb, quaternion_to_rotation(q))
+        depth, instances, found = perceiver(obs.rgb, rotation)
         labels = {i: c for i, c, _score in found}
-    return Frame(depth, instances, labels, position, quaternion_to_rotation(q), intrinsics,
+    return Frame(depth, instances, labels, position, rotation, intrinsics,
                  obs.agent_pose, obs.horizon_deg)
 
 

@@ -78,10 +78,14 @@ class VisionNode(Node):
         except (ImageError, ValueError) as e:
             self.get_logger().error(f"frame dropped: {e}")
             return
-        self.pub_depth.publish(to_image(depth, "32FC1", msg.header))
-        self.pub_inst.publish(to_image(inst, "32SC1", msg.header))
-        out = InstanceLabels(header=msg.header)
-        out.labels = [InstanceLabel(id=i, class_name=c, score=s) for i, c, s in labels]
+        self._publish(msg.header, depth, inst, labels)
+
+    def _publish(self, header, depth, inst, labels):
+        """One frame's three outputs under its input's header; ``labels``: (id, class, score)."""
+        self.pub_depth.publish(to_image(depth, "32FC1", header))
+        self.pub_inst.publish(to_image(inst, "32SC1", header))
+        out = InstanceLabels(header=header)
+        out.labels = [InstanceLabel(id=int(i), class_name=c, score=float(s)) for i, c, s in labels]
         self.pub_labels.publish(out)
 
     def _part(self, key: str, msg, needed: int):
@@ -103,11 +107,7 @@ class VisionNode(Node):
             return
         labels = {lab.id: lab.class_name for lab in parts["labels"].labels}
         depth, inst, labels = self.model.apply(depth, inst, labels)
-        self.pub_depth.publish(to_image(depth, "32FC1", parts["depth"].header))
-        self.pub_inst.publish(to_image(inst, "32SC1", parts["inst"].header))
-        out = InstanceLabels(header=parts["labels"].header)
-        out.labels = [InstanceLabel(id=int(i), class_name=c, score=1.0) for i, c in sorted(labels.items())]
-        self.pub_labels.publish(out)
+        self._publish(parts["depth"].header, depth, inst, [(i, c, 1.0) for i, c in sorted(labels.items())])
 
 
 def main(args=None):
