@@ -19,10 +19,12 @@ def test_overlay_keeps_cells_when_the_window_moves():
 
 
 def test_a_stashed_object_is_the_one_in_the_receptacle():
-    s = Stash("Egg", 7, np.array([1.0, 1.0]), np.array([1.6, 1.5]))
+    s = Stash.around("Egg", 7, np.array([[1.15, 1.15, 0.9], [1.45, 1.35, 0.9]]))   # the microwave's points
     inside, outside = np.array([[1.2, 1.3, 0.9]]), np.array([[3.0, 1.3, 0.9]])
-    assert s.holds(7, outside)                  # the same instance, wherever it shows
-    assert s.holds(9, inside) and not s.holds(9, outside)
+    assert s.holds(outside, 7)                  # the same instance (ids kept), wherever it shows
+    assert s.holds(inside, 9) and not s.holds(outside, 9)
+    assert s.holds(inside) and not s.holds(outside)          # ids per frame: where it lies alone
+    assert s.holds(np.array([[1.05, 1.45, 0.9]]))            # within the margin of the box
 
 
 def test_receptacles_to_look_into_follow_the_given_classes():
@@ -57,7 +59,8 @@ def test_re_pickup_episodes_succeed(eid):
 
 def test_a_container_this_robot_opened_is_not_opened_again():
     # Opening an open cabinet is a failed action in ALFRED's rules (ten end the episode): the
-    # policy remembers what it opened and moves on instead.
+    # policy remembers what it opened and moves on instead.  It knows the cabinet by where it
+    # lies: the learned network numbers instances afresh in every frame (5 then, 2 now).
     from prompter_common.camera import Intrinsics, optical_rotation
     from prompter_common.profile import load_profile
     from prompter_controller.policy import Frame
@@ -66,12 +69,14 @@ def test_a_container_this_robot_opened_is_not_opened_again():
     policy = Policy(prof, PolicyParams(search="uniform"))
     policy.reset([("Cabinet", "OpenObject"), ("Apple", "PickupObject")])
     policy.pending = []
-    policy.opened.add(5)
     depth = np.full((cam.height_px, cam.width), 0.8, np.float32)
     inst = np.zeros((cam.height_px, cam.width), np.int32)
     inst[100:250, 80:220] = 5                                   # the open cabinet fills the view
     frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 30.0),
-                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 30.0)
+                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 30.0, stable_ids=False)
+    policy.opened.add("Cabinet", policy._points(frame, inst == 5))
+    inst[inst == 5] = 2
+    frame.labels = {2: "Cabinet"}
     decision = policy.decide(frame, view((-1.0, -1.0)))
     assert policy.k == 1                                        # the cabinet's subtask is done
     assert decision is None or decision.action != "OpenObject"

@@ -31,6 +31,8 @@ SWITCHES = {
     "inflation_radius": ("controller", "inflation_radius", None),
     "reach": ("controller", "reach", ("corrected", "raw")),
     "interaction_offset": ("controller", "interaction_offset", ("on", "off")),
+    "reach_margin": ("controller", "reach_margin", None),
+    "instance_ids": ("controller", "instance_ids", ("stable", "per_frame")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
     "profile": ("*", "profile", None),
     "instructions": ("runner", "instructions", ("goal", "goal+steps")),
@@ -39,11 +41,18 @@ SWITCHES = {
 
 # numeric switches: (lowest, highest, what the error message asks for)
 RANGES = {"inflation_radius": (0.0, float("inf"), "metres >= 0"),
+          "reach_margin": (0.0, 1.0, "metres from 0 to 1"),
           "noise_strength": (0.0, 1.0, "a number from 0 to 1")}
 
 
 class SwitchError(ValueError):
     pass
+
+
+# a switch's value that brings others with it, unless they are set too: the learned network
+# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.22 on
+# held-out frames), so the robot acts only when the target looks half a metre nearer than reach
+IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5"}}
 
 
 def parse_sets(items: List[str]) -> Dict[str, str]:
@@ -66,6 +75,10 @@ def parse_sets(items: List[str]) -> Dict[str, str]:
             except ValueError:
                 raise SwitchError(f"--set {key}={value}: expected {what}") from None
         out[key] = value
+    for (key, value), implied in IMPLIES.items():
+        if out.get(key) == value:
+            for k, v in implied.items():
+                out.setdefault(k, v)
     return out
 
 

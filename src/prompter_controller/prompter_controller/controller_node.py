@@ -51,6 +51,9 @@ class ControllerNode(Node):
                          "Reach from the target's 3D points (corrected) or from raw depth."),
             interaction_offset=choice(self, "interaction_offset", "on", ("on", "off"),
                                       "Stand back by the profile's offset for deforming actions.") == "on",
+            reach_margin=declare(self, "reach_margin", 0.0,
+                                 "Act only when the target looks this much nearer than the arm's reach, m "
+                                 "(a margin for depth errors; vision:=learned sets 0.5).", read_only=True),
             explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
                                   "Send the search to the frontier with the collocation mass of the landmarks "
                                   "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",
@@ -61,6 +64,10 @@ class ControllerNode(Node):
                                            "costs a model load and about a minute on a CPU.")
         self.frame_timeout = declare(self, "frame_timeout", 5.0, "Seconds to wait for the frame and map of an action.")
         self.max_steps = declare(self, "max_steps", 1000, "Actions per episode at most (ALFRED: 1000).")
+        self.stable_ids = choice(self, "instance_ids", "stable", ("stable", "per_frame"),
+                                 "Whether perception keeps one instance id per object across frames (gt, noisy) "
+                                 "or numbers each frame's instances afresh (learned); the policy's memory of "
+                                 "instances then goes by where they lie.") == "stable"
         group = ReentrantCallbackGroup()
         self.parse = self.create_client(ParseInstruction, "language/parse", callback_group=group)
         self.collocation = self.create_client(GetCollocation, "llm/collocation", callback_group=group)
@@ -144,7 +151,7 @@ class ControllerNode(Node):
         apos, aq = from_pose(parts["agent"].pose)
         horizon = math.degrees(math.asin(max(-1.0, min(1.0, -rotation[2, 2]))))
         return Frame(depth, inst, labels, position, rotation, intrinsics_from_camera_info(self.info),
-                     (float(apos[0]), float(apos[1]), quaternion_to_yaw(aq)), horizon)
+                     (float(apos[0]), float(apos[1]), quaternion_to_yaw(aq)), horizon, self.stable_ids)
 
     @staticmethod
     def map_view(msg: Optional[SemanticMap]) -> MapView:

@@ -22,9 +22,10 @@ from prompter_sim_bridge.world.world import World
 from .policy import Frame, MapView, Policy, PolicyParams
 
 
-def frame_of(obs, intrinsics, perceiver=None) -> Frame:
+def frame_of(obs, intrinsics, perceiver=None, stable_ids=None) -> Frame:
     """The policy's frame: the simulator's depth and instances, or with ``perceiver`` (a
-    vision.model.Perceiver) what the network makes of the RGB image."""
+    vision.model.Perceiver) what the network makes of the RGB image.  ``stable_ids``: whether
+    the policy may key its memory by instance id (default: with gt vision only)."""
     position, q = obs.camera_pose
     rotation = quaternion_to_rotation(q)
     depth, instances, labels = obs.depth, obs.instances, obs.labels
@@ -32,7 +33,7 @@ def frame_of(obs, intrinsics, perceiver=None) -> Frame:
         depth, instances, found = perceiver(obs.rgb, rotation)
         labels = {i: c for i, c, _score in found}
     return Frame(depth, instances, labels, position, rotation, intrinsics,
-                 obs.agent_pose, obs.horizon_deg)
+                 obs.agent_pose, obs.horizon_deg, stable_ids=perceiver is None if stable_ids is None else stable_ids)
 
 
 def default_collocation():
@@ -44,7 +45,7 @@ def default_collocation():
 
 def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: int = 1000,
         world: Optional[World] = None, trace=None, collocation=None, parser=None,
-        instructions: str = "goal", perceiver=None) -> dict:
+        instructions: str = "goal", perceiver=None, stable_ids=None) -> dict:
     """One episode; returns the episode's record (as the graph runner's).  The plan is the oracle
     parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
     goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
@@ -68,7 +69,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     policy.reset(plan, smap.resolution)
     steps, reason = 0, ""
     while steps < max_steps:
-        frame = frame_of(obs, world.intrinsics, perceiver)
+        frame = frame_of(obs, world.intrinsics, perceiver, stable_ids)
         smap.update(frame.depth, frame.instances, frame.labels, frame.camera_position, frame.camera_rotation,
                     world.intrinsics)
         origin, grids = smap.snapshot()
@@ -123,8 +124,8 @@ def main(argv=None) -> int:
     ap.add_argument("--split", default=None)
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="search, inflation_radius, reach, interaction_offset, explore_unseen, profile, language, "
-                         "instructions, vision (gt or learned)")
+                    help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
+                         "explore_unseen, profile, language, instructions, vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "profile", "language", "instructions", "vision"}
+                                   "reach_margin", "instance_ids", "profile", "language", "instructions", "vision"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
         if sets.get("vision", "gt") not in ("gt", "learned"):
@@ -146,6 +147,7 @@ def main(argv=None) -> int:
     params = PolicyParams(search=sets.get("search", "llm"), reach=sets.get("reach", "corrected"),
                           interaction_offset=sets.get("interaction_offset", "on") == "on",
                           explore_unseen=sets.get("explore_unseen", "on") == "on",
+                          reach_margin=float(sets.get("reach_margin", 0.0)),
                           inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
     collocation = default_collocation() if params.search == "llm" else None
     parser = None
@@ -164,7 +166,8 @@ def main(argv=None) -> int:
     try:
         for eid in ids:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
-                      instructions=sets.get("instructions", "goal"), perceiver=perceiver)
+                      instructions=sets.get("instructions", "goal"), perceiver=perceiver,
+                      stable_ids=sets.get("instance_ids", "stable") == "stable")
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

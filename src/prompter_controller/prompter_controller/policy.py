@@ -29,6 +29,7 @@ from . import local_adjustment as LA
 from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
+from .instance_memory import InstanceMemory
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
@@ -45,6 +46,7 @@ class PolicyParams:
     inflation_radius: Optional[float] = None  # None: the profile's radius
     reach: str = "corrected"                  # corrected | raw
     interaction_offset: bool = True
+    reach_margin: float = 0.0                 # act this much nearer than the arm's reach (learned depth errs), m
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     seed: int = 0
     max_search_goals: int = 12                # then open containers
@@ -70,6 +72,7 @@ class Frame:
     intrinsics: Intrinsics
     pose: Tuple[float, float, float]          # x, y, yaw in map
     horizon_deg: float
+    stable_ids: bool = True                   # one id per object across frames (gt); False: per frame
 
 
 @dataclass
@@ -143,16 +146,22 @@ class Place:
 
 @dataclass
 class Stash:
-    """An object the robot put into a receptacle and will pick up again (heat, cool, clean): the
-    re-pickup takes that object, not another of its class, so it must lie in the receptacle's box."""
+    """An object the robot put into a receptacle: for a re-pickup (heat, cool, clean) that object,
+    not another of its class, so one lying in the receptacle's box; for the first of two objects
+    put in place, not that one again."""
     cls: str
-    instance: Optional[int]
+    instance: Optional[int]    # the object's id, where perception keeps ids
     lo: np.ndarray             # receptacle's x, y box, grown by STASH_MARGIN
     hi: np.ndarray
     lost: bool = False         # looked there and did not see it: any instance will do
 
-    def holds(self, instance: int, points: np.ndarray) -> bool:
-        if instance == self.instance:
+    @classmethod
+    def around(cls, obj: str, instance: Optional[int], receptacle_points: np.ndarray) -> "Stash":
+        xy = receptacle_points[:, :2]
+        return cls(obj, instance, xy.min(axis=0) - STASH_MARGIN, xy.max(axis=0) + STASH_MARGIN)
+
+    def holds(self, points: np.ndarray, instance: Optional[int] = None) -> bool:
+        if instance is not None and instance == self.instance:
             return True
         c = np.median(points[:, :2], axis=0) if len(points) else None
         return c is not None and bool(np.all(c >= self.lo) and np.all(c <= self.hi))
@@ -185,7 +194,7 @@ class Policy:
         self.collisions, self.searched = Overlay(resolution), Overlay(resolution)
         self.forgotten: Dict[str, Overlay] = {}   # class -> cells where it is known not to be
         self.excluded: Dict[str, Overlay] = {}    # class -> where receptacles refused an object (full)
-        self.full: set = set()                    # ... and those receptacles' instance ids
+        self.full = InstanceMemory()              # ... and those receptacles
         self.inspected: Dict[str, Overlay] = {}   # receptacle class -> cells already looked into
         self.goal: Optional[Tuple[float, float]] = None
         self.search_goals = 0
@@ -196,10 +205,10 @@ class Policy:
         self.stand = None                      # the standing pose being walked to (committed)
         self.stand_planner = ""
         self.retries, self.offset_extra, self.reach_short = 0, 0.0, 0.0
-        self.placed: set = set()               # instances already put in the final receptacle
-        self.opened: set = set()               # instances this robot opened and has not closed
-        self.held: Optional[Tuple[int, str]] = None
-        self.ignored: Dict[int, int] = {}      # instance -> step until which it is out of reach
+        self.placed: List[Stash] = []          # objects already put in the final receptacle
+        self.opened = InstanceMemory()         # containers this robot opened and has not closed
+        self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
+        self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
         self.looked_from: set = set()          # (x, y) where the robot looked around
         self.t = 0
@@ -221,7 +230,8 @@ class Policy:
         traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         self._watch_for_loops(frame, world, cls)
         chosen = self._target_in_view(frame, world, cls, action)
-        if chosen is not None and action == "OpenObject" and chosen[0] in self.opened:
+        if chosen is not None and action == "OpenObject" and \
+                (cls, self._points(frame, chosen[1]), self._id(frame, chosen[0])) in self.opened:
             # Open already (this robot opened it): nothing to do, and no failed action to spend.
             if self.k == self.probe:
                 self._drop_probe()
@@ -259,13 +269,18 @@ class Policy:
             pts = LA.target_points(decision.mask, frame.depth, frame.intrinsics, frame.camera_position,
                                    frame.camera_rotation)
             if success or "is already" in message:  # already open/closed/on/off: the state we want
-                self._done(decision, pts, world)
+                self._done(decision, pts, world, self._id(frame, decision.instance))
                 return
             cls = self.subtask[0]
             if "no room" in message:   # this receptacle is full: another of its class may not be
                 self._overlay(self.excluded, cls).add_points(world, pts)
                 self._overlay(self.forgotten, cls).add_points(world, pts)
-                self.full.add(decision.instance)
+                self.full.add(cls, pts, instance=self._id(frame, decision.instance))
+                self.stand = None
+            if "cannot be" in message:
+                # the mask lies mostly on another object (a learned mask spilling over, or the
+                # wrong class): asking again from here gets the same answer, so look elsewhere
+                self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, decision.instance))
                 self.stand = None
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
@@ -285,28 +300,28 @@ class Policy:
                 self.reason = f"gave up on {decision.action} {self.subtask[0]}: {message}"
                 del self.subtasks[self.k:]
 
-    def _done(self, decision: Decision, pts: np.ndarray, world: MapView):
+    def _done(self, decision: Decision, pts: np.ndarray, world: MapView, instance: Optional[int]):
         """A subtask succeeded: remember what moved where, then on to the next subtask."""
         cls, action = self.subtask
         if action == "PickupObject":
-            self.held = (decision.instance, cls)
+            self.held = (instance, cls)
             self._overlay(self.forgotten, cls).add_points(world, pts)   # it is no longer there
             if self.stash is not None and self.stash.cls == cls:
                 self.stash = None
         elif action == "PutObject" and self.held is not None:
             final = [c for c, a in self.subtasks if a == "PutObject"][-1]
             later = [c for c, a in self.subtasks[self.k + 1:] if a == "PickupObject"]
-            if cls == final:   # the first of two objects must not be picked again from where it belongs
-                self.placed.add(self.held[0])
-            elif self.held[1] in later and len(pts):
-                lo, hi = pts[:, :2].min(axis=0) - STASH_MARGIN, pts[:, :2].max(axis=0) + STASH_MARGIN
-                self.stash = Stash(self.held[1], self.held[0], lo, hi)
-                self.focus.append(Place(self.held[1], pts, self.p.inspect_reach_m, "stash"))
+            held, obj = self.held
+            if cls == final and len(pts):   # the first of two objects must not be picked again from where it belongs
+                self.placed.append(Stash.around(obj, held, pts))
+            elif obj in later and len(pts):
+                self.stash = Stash.around(obj, held, pts)
+                self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
             self.held = None
         if action == "OpenObject":
-            self.opened.add(decision.instance)
+            self.opened.add(cls, pts, instance=instance)
         elif action == "CloseObject":
-            self.opened.discard(decision.instance)
+            self.opened.discard(cls, pts, instance)
         if action == "OpenObject" and self.k == self.probe and len(pts):
             self.probe = None
             target = next((c for c, a in self.subtasks[self.k + 1:]), None)
@@ -329,25 +344,25 @@ class Policy:
     def _target_in_view(self, frame, world, cls, action):
         """(instance, mask) of the instance to act on, or None: not a placed, ignored or excluded
         one, and for the re-pickup of a stashed object, one that lies where it was put."""
-        ids = [i for i, c in frame.labels.items()
-               if c == cls and self.ignored.get(i, -1) < self.t and i not in self.full]
-        if action == "PickupObject":
-            ids = [i for i in ids if i not in self.placed]
         stash = self.stash if (self.stash is not None and self.stash.cls == cls and not self.stash.lost
                                and action == "PickupObject") else None
+        placed = [s for s in self.placed if s.cls == cls] if action == "PickupObject" else []
         excluded = self.excluded.get(cls)
-        if stash is not None or excluded is not None:
-            keep = []
-            out = excluded.window(world) if excluded is not None else None
-            for i in ids:
-                pts = LA.target_points(frame.instances == i, frame.depth, frame.intrinsics,
-                                       frame.camera_position, frame.camera_rotation)
-                if stash is not None and not stash.holds(i, pts):
-                    continue
-                if out is not None and len(pts) and _at(out, world, np.median(pts[:, :2], axis=0)):
-                    continue
-                keep.append(i)
-            ids = keep
+        out = excluded.window(world) if excluded is not None else None
+        ids = []
+        for i, c in frame.labels.items():
+            if c != cls:
+                continue
+            pts, key = self._points(frame, frame.instances == i), self._id(frame, i)
+            if self.ignored.get(cls, pts, -1, key) >= self.t or (cls, pts, key) in self.full:
+                continue
+            if stash is not None and not stash.holds(pts, key):
+                continue
+            if any(s.instance == key if key is not None else s.holds(pts) for s in placed):
+                continue
+            if out is not None and len(pts) and _at(out, world, np.median(pts[:, :2], axis=0)):
+                continue
+            ids.append(i)
         chosen = LA.choose_instance(frame.instances, {i: cls for i in ids}, cls)
         if chosen is None or chosen[1].sum() < self.p.min_mask_pixels:
             return None
@@ -360,7 +375,7 @@ class Policy:
         gap = LA.reach_distance(pts, (x, y))
         dist = gap if self.p.reach == "corrected" else LA.raw_reach_distance(mask, frame.depth)
         near = self._offset(action)
-        reach = max(MIN_REACH, self.profile.arm.reach - self.reach_short)
+        reach = max(MIN_REACH, self.profile.arm.reach - self.p.reach_margin - self.reach_short)
         if dist <= reach and gap >= near:
             return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                             message=f"{cls} at {dist:.2f} m")
@@ -387,9 +402,10 @@ class Policy:
             step = NAV.next_action(frame.pose, plan, self.profile) if plan is not None else None
             if step is not None:
                 return self._move(step, "local_adjustment", plan, f"closer to the {cls}")
-        if dist > self.profile.arm.reach + REACH_SLACK:
-            # clearly beyond reach and no way nearer from this map: set it aside and explore
-            self.ignored[instance] = self.t + self.p.ignore_steps
+        if dist > self.profile.arm.reach + REACH_SLACK or self.reach_short:
+            # clearly beyond reach (or found out of reach from here before) and no way nearer
+            # from this map: set it aside and explore
+            self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance))
             return None
         # nothing better to do: let the simulator judge (a failure counts towards giving up)
         return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
@@ -588,7 +604,8 @@ class Policy:
             self._overlay(self.forgotten, cls).add_points(world, self.place.points)
         for i, c in frame.labels.items():
             if c == cls:
-                self.ignored[i] = self.t + self.p.ignore_steps
+                self.ignored.add(cls, self._points(frame, frame.instances == i), self.t + self.p.ignore_steps,
+                                 self._id(frame, i))
         here = np.zeros(world.obstacles.shape, bool)
         SS.mark_searched(here, world.grid, frame.pose, 360.0, self.p.searched_range_m)
         self.searched.add(world, here)
@@ -598,6 +615,14 @@ class Policy:
     def _move(self, step, planner, plan, message) -> Decision:
         path = [tuple(p) for p in plan.path_xy()]
         return Decision(step, planner=planner, goal=path[-1] if path else None, path=path, message=message)
+
+    @staticmethod
+    def _id(frame, instance) -> Optional[int]:
+        """An instance's id as a key of the policy's memory, where perception keeps ids."""
+        return instance if frame.stable_ids else None
+
+    def _points(self, frame, mask) -> np.ndarray:
+        return LA.target_points(mask, frame.depth, frame.intrinsics, frame.camera_position, frame.camera_rotation)
 
     def _offset(self, action) -> float:
         if not self.p.interaction_offset or action not in self.profile.interaction.deforming_actions:

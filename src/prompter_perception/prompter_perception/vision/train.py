@@ -23,7 +23,7 @@ from .data import DatasetError, TrainingFrames, load_training
 from prompter_common.camera import Intrinsics
 from prompter_common.profile import load_profile
 
-from .model import CLASSES, VisionNet, default_weights, floor_prior, save
+from .model import CLASSES, ModelError, VisionNet, default_weights, floor_prior, load, save
 
 DEFAULTS = dict(epochs=6, batch=16, crop=160, lr=3e-3, seed=0, threads=2)
 BOUNDARY_WEIGHT = 0.5
@@ -77,11 +77,12 @@ def losses(out, depth, classes, boundary, weights):
 
 
 def train(data: TrainingFrames, out: Path, epochs: int, batch: int, crop: int, lr: float, seed: int,
-          threads: int, info: dict, progress: bool = True) -> VisionNet:
+          threads: int, info: dict, progress: bool = True, init: VisionNet = None) -> VisionNet:
+    """``init``: go on training these weights (a second stage) instead of fresh ones."""
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     rng = np.random.default_rng(seed)
-    net = VisionNet()
+    net = init if init is not None else VisionNet()
     weights = class_weights(data.classes)
     steps = epochs * (len(data) // batch)
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
@@ -115,6 +116,7 @@ def main(argv=None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data", nargs="+", required=True, help="folders made by prompter-vision-dataset")
     parser.add_argument("--out", default=str(default_weights()))
+    parser.add_argument("--init", default=None, help="weights to go on training (a second stage), e.g. the shipped ones")
     for k, v in DEFAULTS.items():
         parser.add_argument(f"--{k}", type=type(v), default=v)
     args = parser.parse_args(argv)
@@ -132,7 +134,15 @@ def main(argv=None) -> int:
     print(f"{len(data)} frames from {len(args.data)} folders")
     info = {k: getattr(args, k) for k in DEFAULTS} | {"data": [Path(d).name for d in args.data], "frames": len(data),
                                                       "profile": data.profile}
-    train(data, Path(args.out), args.epochs, args.batch, args.crop, args.lr, args.seed, args.threads, info)
+    init = None
+    if args.init:
+        try:
+            init, init_info = load(args.init)
+        except (ModelError, OSError) as e:
+            print(f"prompter-vision-train: --init: {e}", file=sys.stderr)
+            return 2
+        info["init"] = init_info
+    train(data, Path(args.out), args.epochs, args.batch, args.crop, args.lr, args.seed, args.threads, info, init=init)
     return 0
 
 
