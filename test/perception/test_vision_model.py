@@ -35,6 +35,20 @@ def test_specks_under_the_minimum_area_are_not_instances():
     assert M.instances_from(_probs(cls), np.zeros((10, 10), bool))[1] == []
 
 
+def test_a_small_object_that_loses_the_argmax_narrowly_is_found_with_the_boost():
+    # a spoon on a counter: the counter wins each pixel by 0.45 to 0.35 without the boost
+    counter, spoon = M.CLASSES.index("CounterTop"), M.CLASSES.index("Spoon")
+    probs = np.full((len(M.CLASSES), 8, 8), 0.2 / (len(M.CLASSES) - 2), np.float32)
+    probs[counter], probs[spoon] = 0.45, 0.0
+    probs[spoon, 2:5, 2:5], probs[counter, 2:5, 2:5] = 0.35, 0.45
+    none = np.zeros((8, 8), bool)
+    assert [c for _, c, _ in M.instances_from(probs, none)[1]] == ["CounterTop"]
+    inst, labels = M.instances_from(probs, none, class_weight=np.where(M.SMALL, M.SMALL_BOOST, 1.0))
+    spoon_label = [(i, s) for i, c, s in labels if c == "Spoon"]
+    assert len(spoon_label) == 1 and (inst[2:5, 2:5] == spoon_label[0][0]).all()
+    assert abs(spoon_label[0][1] - 0.35) < 1e-5               # scored by its own probability
+
+
 def test_average_precision_ranks_by_score():
     assert average_precision([(0.9, True), (0.8, True)], 2) == 1.0
     assert average_precision([(0.9, False), (0.8, True)], 1) == 0.5

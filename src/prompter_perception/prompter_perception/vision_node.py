@@ -44,10 +44,12 @@ class VisionNode(Node):
             threads = declare(self, "threads", 1, "mode learned: CPU threads for the network.", read_only=True)
             min_score = declare(self, "min_score", 0.0, "mode learned: instances scored lower are dropped.",
                                 read_only=True)
-            from .vision.model import ModelError, Perceiver  # torch loads only in this mode
+            from .vision.model import SMALL_BOOST, ModelError, Perceiver  # torch loads only in this mode
+            boost = declare(self, "small_boost", SMALL_BOOST, "mode learned: factor on the probabilities of "
+                            "pickupable (small) classes before each pixel's class is chosen.", read_only=True)
             try:
                 self.perceiver = Perceiver(declare_profile(self), weights or None, threads=int(threads),
-                                           min_score=float(min_score))
+                                           min_score=float(min_score), small_boost=float(boost))
             except ModelError as e:
                 raise ConfigError(str(e)) from None
             self.pending = OrderedDict()

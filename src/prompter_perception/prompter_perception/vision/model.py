@@ -30,6 +30,11 @@ CLASSES: Tuple[str, ...] = ("nothing",) + tuple(V.OBJECTS)     # index 0: floor,
 WIDTHS = (16, 32, 64, 128, 128)       # channels at 1/2, 1/4, 1/8, 1/16, 1/32
 NEAR, FAR = 0.05, 20.0                # depth range the head can express, m
 MIN_AREA = 3                          # a region smaller than this (at half resolution) is noise
+# the objects the robot picks up are small and lose the per-pixel argmax to what they lie on:
+# their probabilities count this many times (on 300 valid_seen frames: 1 -> small-object
+# recall 0.44, AP50 0.408; 3 -> 0.49, 0.413; 10 -> 0.50, 0.389)
+SMALL_BOOST = 3.0
+SMALL = np.array([c in V.PICKUPABLE for c in CLASSES])
 MEAN = torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1) * 255
 STD = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1) * 255
 
@@ -91,10 +96,11 @@ class VisionNet(nn.Module):
 
 
 def instances_from(probs: np.ndarray, boundary: np.ndarray, min_area: int = MIN_AREA,
-                   min_score: float = 0.0) -> Tuple[np.ndarray, List[Tuple[int, str, float]]]:
+                   min_score: float = 0.0, class_weight: np.ndarray = None) -> Tuple[np.ndarray, List[Tuple[int, str, float]]]:
     """Instance ids and (id, class, score) from class probabilities (C, h, w) and a boolean
-    boundary map (h, w): the connected regions of each argmax class, cut along boundaries."""
-    cls = probs.argmax(0)
+    boundary map (h, w): the connected regions of each argmax class (of the probabilities times
+    ``class_weight``, (C,)), cut along boundaries; scored by their mean probability."""
+    cls = (probs if class_weight is None else probs * np.asarray(class_weight, probs.dtype)[:, None, None]).argmax(0)
     inst = np.zeros(cls.shape, np.int32)
     labels: List[Tuple[int, str, float]] = []
     inside = ~boundary
@@ -124,11 +130,12 @@ class Perceiver:
     depth, instance ids and labels out, at the frame's own resolution. ``profile`` gives the
     camera's height and intrinsics."""
 
-    def __init__(self, profile, path=None, threads: int = 1, min_score: float = 0.0):
+    def __init__(self, profile, path=None, threads: int = 1, min_score: float = 0.0,
+                 small_boost: float = SMALL_BOOST):
         from prompter_common.camera import Intrinsics
         torch.set_num_threads(max(1, int(threads)))
         self.net, self.info = load(path or default_weights())
-        self.min_score = min_score
+        self.min_score, self.small_boost = min_score, float(small_boost)
         self.height, self.intrinsics = profile.camera.height, Intrinsics.from_profile(profile)
 
     @torch.no_grad()
@@ -145,7 +152,8 @@ class Perceiver:
         depth = F.interpolate(depth, size=(h, w), mode="bilinear", align_corners=False)[0, 0].numpy()
         probs = torch.softmax(out["logits"][0], 0).numpy()
         boundary = (out["boundary"][0] > 0).numpy()
-        inst, labels = instances_from(probs, boundary, min_score=self.min_score)
+        inst, labels = instances_from(probs, boundary, min_score=self.min_score,
+                                      class_weight=np.where(SMALL, self.small_boost, 1.0))
         inst = cv2.resize(inst, (w, h), interpolation=cv2.INTER_NEAREST)
         return depth.astype(np.float32), inst, labels
 
