@@ -121,3 +121,31 @@ def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
     policy.feedback(first, False, "OpenObject: Cabinet is out of reach (1.80 m > 1.5 m)", frame, world)
     second = policy.decide(frame, world)
     assert second.action != "OpenObject" and second.planner == "local_adjustment"
+
+
+@pytest.mark.parametrize("stable_ids", [True, False])
+def test_an_interaction_that_failed_from_here_is_not_repeated_from_here(stable_ids):
+    # Boxed in (no other pose to stand at), a door that would hit the robot would hit it again:
+    # the policy sets the cabinet aside instead of spending a second failed action on it.
+    from prompter_common.camera import Intrinsics, optical_rotation
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Frame
+    prof = load_profile("alfred_agent")
+    cam = prof.camera
+    policy = Policy(prof, PolicyParams(search="uniform"))
+    policy.reset([("Cabinet", "OpenObject")])
+    policy.pending = []
+    depth = np.full((cam.height_px, cam.width), 1.0, np.float32)
+    inst = np.zeros((cam.height_px, cam.width), np.int32)
+    inst[100:200, 100:200] = 5
+    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 0.0),
+                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 0.0, stable_ids=stable_ids)
+    world = view((-2.0, -2.0), shape=(80, 80))
+    world.obstacles[:] = True
+    world.obstacles[40, 40] = False                             # the robot's own cell
+    first = policy.decide(frame, world)
+    assert first.action == "OpenObject"
+    policy.feedback(first, False, "OpenObject: the Cabinet's door would hit the robot", frame, world)
+    for _ in range(3):
+        d = policy.decide(frame, world)
+        assert d is None or d.action != "OpenObject"

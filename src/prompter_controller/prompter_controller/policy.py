@@ -210,6 +210,7 @@ class Policy:
         self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
         self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
+        self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
         self.looked_from: set = set()          # (x, y) where the robot looked around
         self.t = 0
         self.pending = ["RotateLeft"] * self.p.look_around  # look around once before anything else
@@ -272,6 +273,7 @@ class Policy:
                 self._done(decision, pts, world, self._id(frame, decision.instance))
                 return
             cls = self.subtask[0]
+            self.failed_at.add((_pose_key(frame), decision.action))
             if "no room" in message:   # this receptacle is full: another of its class may not be
                 self._overlay(self.excluded, cls).add_points(world, pts)
                 self._overlay(self.forgotten, cls).add_points(world, pts)
@@ -279,9 +281,8 @@ class Policy:
                 self.stand = None
             if "cannot be" in message:
                 # the mask lies mostly on another object (a learned mask spilling over, or the
-                # wrong class): asking again from here gets the same answer, so look elsewhere
-                self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, decision.instance))
-                self.stand = None
+                # wrong class): look elsewhere
+                self._set_aside(frame, cls, decision.instance, pts)
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
                 self.subtasks.insert(self.k, (cls, "OpenObject"))   # the other one must be opened first
@@ -333,7 +334,7 @@ class Policy:
     def _new_subtask(self):
         self.retries, self.offset_extra, self.reach_short, self.goal = 0, 0.0, 0.0, None
         self.search_goals, self.place, self.stand, self.pending = 0, None, None, []
-        self.visits = {}
+        self.visits, self.failed_at = {}, set()
 
     def _drop_probe(self):
         del self.subtasks[self.probe]
@@ -376,7 +377,8 @@ class Policy:
         dist = gap if self.p.reach == "corrected" else LA.raw_reach_distance(mask, frame.depth)
         near = self._offset(action)
         reach = max(MIN_REACH, self.profile.arm.reach - self.p.reach_margin - self.reach_short)
-        if dist <= reach and gap >= near:
+        again = (_pose_key(frame), action) in self.failed_at   # the same call from here would fail the same way
+        if dist <= reach and gap >= near and not again:
             return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                             message=f"{cls} at {dist:.2f} m")
         profile = self.profile
@@ -402,11 +404,10 @@ class Policy:
             step = NAV.next_action(frame.pose, plan, self.profile) if plan is not None else None
             if step is not None:
                 return self._move(step, "local_adjustment", plan, f"closer to the {cls}")
-        if dist > self.profile.arm.reach + REACH_SLACK or self.reach_short:
-            # clearly beyond reach (or found out of reach from here before) and no way nearer
-            # from this map: set it aside and explore
-            self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance))
-            return None
+        if dist > reach + REACH_SLACK or again:
+            # clearly beyond reach, or failed from here, and no way nearer from this map: set it
+            # aside and explore
+            return self._set_aside(frame, cls, instance, pts)
         # nothing better to do: let the simulator judge (a failure counts towards giving up)
         return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                         message=f"{cls} at {dist:.2f} m (trying)")
@@ -594,8 +595,7 @@ class Policy:
     def _watch_for_loops(self, frame, world, cls):
         """The same pose again and again within one subtask is a loop (plans that alternate, a
         target that cannot be reached): drop what is being pursued and rule out this area."""
-        x, y, yaw = frame.pose
-        key = (round(x, 2), round(y, 2), round(math.remainder(yaw, 2 * math.pi), 2), round(frame.horizon_deg))
+        key = _pose_key(frame)
         self.visits[key] = self.visits.get(key, 0) + 1
         if self.visits[key] < self.p.loop_visits:
             return
@@ -616,6 +616,11 @@ class Policy:
         path = [tuple(p) for p in plan.path_xy()]
         return Decision(step, planner=planner, goal=path[-1] if path else None, path=path, message=message)
 
+    def _set_aside(self, frame, cls, instance, pts) -> None:
+        """Leave this instance alone for a while (``ignore_steps``) and explore instead."""
+        self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance))
+        self.stand, self.pending = None, []
+
     @staticmethod
     def _id(frame, instance) -> Optional[int]:
         """An instance's id as a key of the policy's memory, where perception keeps ids."""
@@ -628,6 +633,11 @@ class Policy:
         if not self.p.interaction_offset or action not in self.profile.interaction.deforming_actions:
             return 0.0
         return self.profile.interaction.deform_offset + self.offset_extra
+
+
+def _pose_key(frame) -> tuple:
+    x, y, yaw = frame.pose
+    return round(x, 2), round(y, 2), round(math.remainder(yaw, 2 * math.pi), 2), round(frame.horizon_deg)
 
 
 def _at(mask: np.ndarray, world: MapView, xy) -> bool:

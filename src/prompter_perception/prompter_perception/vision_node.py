@@ -42,9 +42,9 @@ class VisionNode(Node):
             weights = declare(self, "weights", "", "mode learned: weights file; empty = the shipped ones.",
                               read_only=True)
             threads = declare(self, "threads", 1, "mode learned: CPU threads for the network.", read_only=True)
-            min_score = declare(self, "min_score", 0.0, "mode learned: instances scored lower are dropped.",
-                                read_only=True)
-            from .vision.model import SMALL_BOOST, ModelError, Perceiver  # torch loads only in this mode
+            from .vision.model import MIN_SCORE, SMALL_BOOST, ModelError, Perceiver  # torch loads only here
+            min_score = declare(self, "min_score", MIN_SCORE, "mode learned: instances whose mean class "
+                                "probability is lower are dropped.", read_only=True)
             boost = declare(self, "small_boost", SMALL_BOOST, "mode learned: factor on the probabilities of "
                             "pickupable (small) classes before each pixel's class is chosen.", read_only=True)
             try:

@@ -35,6 +35,10 @@ MIN_AREA = 3                          # a region smaller than this (at half reso
 # recall 0.44, AP50 0.408; 3 -> 0.49, 0.413; 10 -> 0.50, 0.389)
 SMALL_BOOST = 3.0
 SMALL = np.array([c in V.PICKUPABLE for c in CLASSES])
+# instances scored (mean class probability) under this are dropped: on 300 valid_seen frames
+# small-object detections under 0.4 are 95% false (precision 0.22 -> 0.63, keeping 83% of the
+# true ones), and of the other classes' only 4 of 1146 are true
+MIN_SCORE = 0.4
 MEAN = torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1) * 255
 STD = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1) * 255
 
@@ -130,7 +134,7 @@ class Perceiver:
     depth, instance ids and labels out, at the frame's own resolution. ``profile`` gives the
     camera's height and intrinsics."""
 
-    def __init__(self, profile, path=None, threads: int = 1, min_score: float = 0.0,
+    def __init__(self, profile, path=None, threads: int = 1, min_score: float = MIN_SCORE,
                  small_boost: float = SMALL_BOOST):
         from prompter_common.camera import Intrinsics
         torch.set_num_threads(max(1, int(threads)))
