@@ -11,6 +11,25 @@ def view(origin, shape=(40, 40)):
     return MapView(np.zeros(shape, bool), np.ones(shape, bool), {}, 0.05, origin)
 
 
+def cabinet_in_view(subtasks, distance, rows=(100, 200), cols=(100, 200), horizon=0.0, stable_ids=True):
+    """A policy reset to ``subtasks`` and a frame from (0, 0) facing +x: a cabinet (id 5)
+    filling ``rows`` x ``cols`` of the image, everything at ``distance``."""
+    from prompter_common.camera import Intrinsics, optical_rotation
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Frame
+    prof = load_profile("alfred_agent")
+    cam = prof.camera
+    policy = Policy(prof, PolicyParams(search="uniform"))
+    policy.reset(subtasks)
+    policy.pending = []
+    depth = np.full((cam.height_px, cam.width), distance, np.float32)
+    inst = np.zeros((cam.height_px, cam.width), np.int32)
+    inst[rows[0]:rows[1], cols[0]:cols[1]] = 5
+    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, horizon),
+                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), horizon, stable_ids=stable_ids)
+    return policy, frame
+
+
 def test_overlay_keeps_cells_when_the_window_moves():
     o = Overlay(0.05)
     o.add_points(view((0.0, 0.0)), np.array([[0.52, 0.27, 0.8]]))       # cell row 5, col 10
@@ -61,21 +80,10 @@ def test_a_container_this_robot_opened_is_not_opened_again():
     # Opening an open cabinet is a failed action in ALFRED's rules (ten end the episode): the
     # policy remembers what it opened and moves on instead.  It knows the cabinet by where it
     # lies: the learned network numbers instances afresh in every frame (5 then, 2 now).
-    from prompter_common.camera import Intrinsics, optical_rotation
-    from prompter_common.profile import load_profile
-    from prompter_controller.policy import Frame
-    prof = load_profile("alfred_agent")
-    cam = prof.camera
-    policy = Policy(prof, PolicyParams(search="uniform"))
-    policy.reset([("Cabinet", "OpenObject"), ("Apple", "PickupObject")])
-    policy.pending = []
-    depth = np.full((cam.height_px, cam.width), 0.8, np.float32)
-    inst = np.zeros((cam.height_px, cam.width), np.int32)
-    inst[100:250, 80:220] = 5                                   # the open cabinet fills the view
-    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 30.0),
-                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 30.0, stable_ids=False)
-    policy.opened.add("Cabinet", policy._points(frame, inst == 5))
-    inst[inst == 5] = 2
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject"), ("Apple", "PickupObject")], 0.8,
+                                    rows=(100, 250), cols=(80, 220), horizon=30.0, stable_ids=False)
+    policy.opened.add("Cabinet", policy._points(frame, frame.instances == 5))
+    frame.instances[frame.instances == 5] = 2
     frame.labels = {2: "Cabinet"}
     decision = policy.decide(frame, view((-1.0, -1.0)))
     assert policy.k == 1                                        # the cabinet's subtask is done
@@ -102,19 +110,7 @@ def test_a_search_goal_the_robot_cannot_approach_is_ruled_out_not_circled():
 def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
     # Learned depth can put a cabinet within reach that is not: the simulator's "out of reach"
     # must not be answered by the same call from the same place (ten failures end an episode).
-    from prompter_common.camera import Intrinsics, optical_rotation
-    from prompter_common.profile import load_profile
-    from prompter_controller.policy import Decision, Frame
-    prof = load_profile("alfred_agent")
-    cam = prof.camera
-    policy = Policy(prof, PolicyParams(search="uniform"))
-    policy.reset([("Cabinet", "OpenObject")])
-    policy.pending = []
-    depth = np.full((cam.height_px, cam.width), 1.3, np.float32)   # the cabinet believed 1.3 m away
-    inst = np.zeros((cam.height_px, cam.width), np.int32)
-    inst[100:200, 100:200] = 5
-    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 0.0),
-                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 0.0)
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject")], 1.3)   # the cabinet believed 1.3 m away
     world = view((-2.0, -2.0), shape=(80, 80))
     first = policy.decide(frame, world)
     assert first.action == "OpenObject"
@@ -127,19 +123,7 @@ def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
 def test_an_interaction_that_failed_from_here_is_not_repeated_from_here(stable_ids):
     # Boxed in (no other pose to stand at), a door that would hit the robot would hit it again:
     # the policy sets the cabinet aside instead of spending a second failed action on it.
-    from prompter_common.camera import Intrinsics, optical_rotation
-    from prompter_common.profile import load_profile
-    from prompter_controller.policy import Frame
-    prof = load_profile("alfred_agent")
-    cam = prof.camera
-    policy = Policy(prof, PolicyParams(search="uniform"))
-    policy.reset([("Cabinet", "OpenObject")])
-    policy.pending = []
-    depth = np.full((cam.height_px, cam.width), 1.0, np.float32)
-    inst = np.zeros((cam.height_px, cam.width), np.int32)
-    inst[100:200, 100:200] = 5
-    frame = Frame(depth, inst, {5: "Cabinet"}, np.array([0.0, 0.0, cam.height]), optical_rotation(0.0, 0.0),
-                  Intrinsics.from_profile(prof), (0.0, 0.0, 0.0), 0.0, stable_ids=stable_ids)
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject")], 1.0, stable_ids=stable_ids)
     world = view((-2.0, -2.0), shape=(80, 80))
     world.obstacles[:] = True
     world.obstacles[40, 40] = False                             # the robot's own cell
