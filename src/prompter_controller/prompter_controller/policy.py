@@ -231,8 +231,9 @@ class Policy:
         traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         self._watch_for_loops(frame, world, cls)
         chosen = self._target_in_view(frame, world, cls, action)
-        if chosen is not None and action == "OpenObject" and \
-                (cls, self._points(frame, chosen[1]), self._id(frame, chosen[0])) in self.opened:
+        if chosen is not None:
+            chosen = (*chosen, self._points(frame, chosen[1]))     # (instance, mask, map points)
+        if chosen is not None and action == "OpenObject" and (cls, chosen[2], self._id(frame, chosen[0])) in self.opened:
             # Open already (this robot opened it): nothing to do, and no failed action to spend.
             if self.k == self.probe:
                 self._drop_probe()
@@ -267,8 +268,7 @@ class Policy:
             self.collisions.add(world, cells)
             self.pending = []
         elif decision.mask is not None:
-            pts = LA.target_points(decision.mask, frame.depth, frame.intrinsics, frame.camera_position,
-                                   frame.camera_rotation)
+            pts = self._points(frame, decision.mask)
             if success or "is already" in message:  # already open/closed/on/off: the state we want
                 self._done(decision, pts, world, self._id(frame, decision.instance))
                 return
@@ -350,11 +350,14 @@ class Policy:
         placed = [s for s in self.placed if s.cls == cls] if action == "PickupObject" else []
         excluded = self.excluded.get(cls)
         out = excluded.window(world) if excluded is not None else None
+        # an instance's map points are needed only where something is remembered by place
+        by_place = bool(self.ignored.entries or self.full.entries or stash or placed or out is not None)
         ids = []
         for i, c in frame.labels.items():
             if c != cls:
                 continue
-            pts, key = self._points(frame, frame.instances == i), self._id(frame, i)
+            key = self._id(frame, i)
+            pts = self._points(frame, frame.instances == i) if by_place else np.zeros((0, 3))
             if self.ignored.get(cls, pts, -1, key) >= self.t or (cls, pts, key) in self.full:
                 continue
             if stash is not None and not stash.holds(pts, key):
@@ -370,8 +373,7 @@ class Policy:
         return chosen
 
     # -- local adjustment: the target is in view -------------------------------------------------
-    def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask) -> Optional[Decision]:
-        pts = LA.target_points(mask, frame.depth, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+    def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask, pts) -> Optional[Decision]:
         x, y, yaw = frame.pose
         gap = LA.reach_distance(pts, (x, y))
         dist = gap if self.p.reach == "corrected" else LA.raw_reach_distance(mask, frame.depth)

@@ -145,12 +145,15 @@ def _write(out: Path, shard: int, batch: List[dict]) -> None:
 
 
 def build(out: Path, scenes: List[str], source, profile, per_scene: int, seed: int, resume: bool = False,
-          progress: bool = True) -> int:
-    """Render ``per_scene`` frames of each scene into ``out``; returns the number of frames."""
+          progress: bool = True, meta: Optional[dict] = None) -> int:
+    """Render ``per_scene`` frames of each scene into ``out`` (with ``meta`` as its meta.json);
+    returns the number of frames."""
     out.mkdir(parents=True, exist_ok=True)
     done = sorted(out.glob("frames-*.npz"))
-    if done and not resume:
+    if done and not resume:   # before meta.json is touched
         raise FileExistsError(f"{out} already holds frames; pass --resume to go on, or name another folder")
+    if meta is not None:
+        (out / "meta.json").write_text(json.dumps(meta, indent=1))
     start_scene = 0
     shard = 0
     if done:  # the index says which scene each finished frame came from
@@ -215,15 +218,10 @@ def main(argv=None) -> int:
         profile = load_profile(args.profile)
         scenes = scene_ids(args.scenes, args.split, args.count, args.alfred_root)
         source = ProceduralSource() if args.scenes == "procedural" else make_source("alfred", args.alfred_root)
-        out = Path(args.out)
-        if list(out.glob("frames-*.npz")) and not args.resume:   # before meta.json is touched
-            raise FileExistsError(f"{out} already holds frames; pass --resume to go on, or name another folder")
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "meta.json").write_text(json.dumps({
-            "classes": ["nothing"] + list(V.OBJECTS), "profile": profile.name, "scenes": args.scenes,
-            "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed,
-            "width": profile.camera.width, "height": profile.camera.height_px}, indent=1))
-        n = build(out, scenes, source, profile, args.frames_per_scene, args.seed, args.resume)
+        meta = {"classes": ["nothing"] + list(V.OBJECTS), "profile": profile.name, "scenes": args.scenes,
+                "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed,
+                "width": profile.camera.width, "height": profile.camera.height_px}
+        n = build(Path(args.out), scenes, source, profile, args.frames_per_scene, args.seed, args.resume, meta=meta)
     except (EpisodeError, ProfileError, FileExistsError) as e:
         print(f"prompter-vision-dataset: {e}", file=sys.stderr)
         return 2

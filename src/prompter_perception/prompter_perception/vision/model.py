@@ -139,7 +139,8 @@ class Perceiver:
         from prompter_common.camera import Intrinsics
         torch.set_num_threads(max(1, int(threads)))
         self.net, self.info = load(path or default_weights())
-        self.min_score, self.small_boost = min_score, float(small_boost)
+        self.min_score = min_score
+        self.class_weight = np.where(SMALL, float(small_boost), 1.0).astype(np.float32)
         self.height, self.intrinsics = profile.camera.height, Intrinsics.from_profile(profile)
 
     @torch.no_grad()
@@ -157,7 +158,7 @@ class Perceiver:
         probs = torch.softmax(out["logits"][0], 0).numpy()
         boundary = (out["boundary"][0] > 0).numpy()
         inst, labels = instances_from(probs, boundary, min_score=self.min_score,
-                                      class_weight=np.where(SMALL, self.small_boost, 1.0))
+                                      class_weight=self.class_weight)
         inst = cv2.resize(inst, (w, h), interpolation=cv2.INTER_NEAREST)
         return depth.astype(np.float32), inst, labels
 
