@@ -167,8 +167,11 @@ class Graph:
                "camera/pose": 2, "agent/pose": 1, "semantic_map": 1}
 
     # and a node is in the graph before its services are: the learned parser creates
-    # language/parse only once its model is loaded (seconds on a loaded machine)
-    SERVICES = ("/language/parse", "/llm/collocation", "/sim/reset_episode", "/sim/evaluate_episode")
+    # language/parse only once its model is loaded (seconds on a loaded machine). Each is
+    # wanted exactly once: a killed node's servers stay in the graph until its DDS lease ends
+    # (Fast DDS: 20 s), and a request sent to those reaches no one.
+    SERVICES = ("/language/parse", "/llm/collocation", "/sim/reset_episode", "/sim/evaluate_episode",
+                "/semantic_map/reset", "/follow_instruction/_action/send_goal")
 
     def readers(self) -> Dict[str, int]:
         """The readers each topic of one step needs in this graph's vision mode."""
@@ -180,9 +183,23 @@ class Graph:
         return readers
 
     def _unwired(self, node) -> List[str]:
-        served = {name for name, _types in node.get_service_names_and_types()}
+        servers = {s: node.count_services(s) for s in self.SERVICES}
         return [f"{n} reader(s) of {t}" for t, n in self.readers().items() if node.count_subscribers(t) < n] + \
-            [f"service {s}" for s in self.SERVICES if s not in served]
+            [f"service {s}" for s, n in servers.items() if n == 0] + \
+            [f"{s} to have one server, not {n} (another graph in this ROS domain, or a killed node's "
+             "until its DDS lease ends)" for s, n in servers.items() if n > 1]
+
+    def wait_gone(self, node, timeout: float = 60.0):
+        """After stop(): wait until this graph's services have left the graph as ``node`` sees
+        it, so that a graph started next is not taken to be up through a killed node's servers
+        (node names are no test: Fast DDS can keep a stopped node's name for good)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            left = [s for s in self.SERVICES if node.count_services(s)]
+            if not left:
+                return
+            time.sleep(0.2)
+        raise RuntimeError(f"a stopped graph's services still in the graph after {timeout:.0f} s: {', '.join(left)}")
 
     def stop(self, timeout: float = 20.0):
         """SIGTERM to every node, then SIGKILL to any still running after ``timeout`` (a node on a

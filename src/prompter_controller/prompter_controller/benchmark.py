@@ -123,7 +123,8 @@ class Worker(threading.Thread):
                     record = {"episode": eid, "success": False, "conditions_met": 0, "conditions_total": 0,
                               "steps": 0, "expert_steps": 0, "failed_actions": 0,
                               "error": f"{e}" + (f" ({dead})" if dead and dead not in str(e) else "")}
-                    self.graph.stop()                  # a fresh graph for the next episode
+                    self.graph.stop()                  # a fresh graph for the next episode,
+                    self.graph.wait_gone(node)         # once the old one has left the graph
                     self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
                     self.graph.wait_up(node, timeout=120.0)
                     record.update(_totals(node, eid, self.stop))
