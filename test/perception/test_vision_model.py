@@ -29,6 +29,22 @@ def test_a_boundary_splits_two_touching_cabinets_into_two_instances():
     assert len(labels) == 1 and abs(labels[0][2] - 0.9) < 1e-5
 
 
+def test_a_knife_one_cell_wide_is_an_instance_though_boundary_throughout():
+    # the boundary head marks both edges of a thin object, which at half resolution are the
+    # object itself; a wide cabinet's boundary fragments stay part of the cabinet
+    knife, cab = M.CLASSES.index("Knife"), M.CLASSES.index("Cabinet")
+    cls = np.zeros((12, 20), np.int64)
+    cls[5, 2:12] = knife
+    cls[0:4, 14:20] = cab
+    boundary = np.zeros_like(cls, bool)
+    boundary[5, 2:12] = True
+    boundary[0:4, 16] = True
+    inst, labels = M.instances_from(_probs(cls), boundary, min_score=M.MIN_SCORE)
+    assert sorted(c for _, c, _ in labels) == ["Cabinet", "Cabinet", "Knife"]
+    knife_id = [i for i, c, _ in labels if c == "Knife"][0]
+    assert (inst[5, 2:12] == knife_id).all() and (inst[cls == 0] == 0).all()
+
+
 def test_specks_under_the_minimum_area_are_not_instances():
     cls = np.zeros((10, 10), np.int64)
     cls[0, 0] = M.CLASSES.index("Apple")
