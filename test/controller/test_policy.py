@@ -133,3 +133,21 @@ def test_an_interaction_that_failed_from_here_is_not_repeated_from_here(stable_i
     for _ in range(3):
         d = policy.decide(frame, world)
         assert d is None or d.action != "OpenObject"
+
+
+def test_the_first_of_two_objects_put_away_is_no_place_to_look_for_the_second():
+    # the map still holds the first spoon where the robot put it; a map lookup must not walk
+    # back to it (it is excluded in view anyway), but a spoon seen elsewhere is still a place
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Decision
+    policy = Policy(load_profile("alfred_agent"), PolicyParams(search="uniform"))
+    policy.reset([("Spoon", "PickupObject"), ("CounterTop", "PutObject")] * 2)
+    world = view((0.0, 0.0))
+    spoons = np.zeros((40, 40), np.float32)
+    spoons[10:12, 10:12] = spoons[30, 30] = 1.0           # the one put on the counter; another one
+    world.layers["Spoon"] = spoons
+    policy.k, policy.held = 1, (None, "Spoon")
+    counter = np.array([[x, y, 0.9] for x in (0.5, 0.55) for y in (0.5, 0.55)])   # cells 10-11
+    policy._done(Decision("PutObject"), counter, world, None)
+    assert policy.subtask == ("Spoon", "PickupObject")
+    assert np.argwhere(policy._known(world, "Spoon")).tolist() == [[30, 30]]

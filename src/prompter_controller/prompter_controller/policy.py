@@ -315,6 +315,8 @@ class Policy:
             held, obj = self.held
             if cls == final and len(pts):   # the first of two objects must not be picked again from where it belongs
                 self.placed.append(Stash.around(obj, held, pts))
+                # nor looked for there by map lookup: what the map holds of it there is this one
+                self._overlay(self.forgotten, obj).add_points(world, pts)
             elif obj in later and len(pts):
                 self.stash = Stash.around(obj, held, pts)
                 self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
