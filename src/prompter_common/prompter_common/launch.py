@@ -192,7 +192,7 @@ class Graph:
     def wait_gone(self, node, timeout: float = 60.0):
         """After stop(): wait until this graph's services have left the graph as ``node`` sees
         it, so that a graph started next is not taken to be up through a killed node's servers
-        (node names are no test: Fast DDS can keep a stopped node's name for good)."""
+        (node names are no test: Fast DDS kept a cleanly stopped node's name here for over 60 s)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             left = [s for s in self.SERVICES if node.count_services(s)]

@@ -9,8 +9,8 @@ logits and an instance-boundary logit. Besides the RGB channels the network read
 floor prior, the inverse depth each pixel would have if it saw the floor, from the camera's
 height and tilt (which a robot knows from its joints); a flat-shaded wall says nothing of its
 distance, where it meets the floor does. Instances are then the connected regions of one class
-that no boundary crosses (:func:`instances_from`), each with the mean probability of its
-class as its score.
+that no boundary crosses (:func:`instances_from`; a thin object, boundary throughout, is the
+region the cut leaves of it), each with the mean probability of its class as its score.
 """
 from __future__ import annotations
 
@@ -103,7 +103,8 @@ def instances_from(probs: np.ndarray, boundary: np.ndarray, min_area: int = MIN_
                    min_score: float = 0.0, class_weight: np.ndarray = None) -> Tuple[np.ndarray, List[Tuple[int, str, float]]]:
     """Instance ids and (id, class, score) from class probabilities (C, h, w) and a boolean
     boundary map (h, w): the connected regions of each argmax class (of the probabilities times
-    ``class_weight``, (C,)), cut along boundaries; scored by their mean probability."""
+    ``class_weight``, (C,)), cut along boundaries, and of a small class also what the cut left
+    of it; scored by their mean probability."""
     cls = (probs if class_weight is None else probs * np.asarray(class_weight, probs.dtype)[:, None, None]).argmax(0)
     inst = np.zeros(cls.shape, np.int32)
     labels: List[Tuple[int, str, float]] = []
