@@ -119,6 +119,22 @@ def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
     assert second.action != "OpenObject" and second.planner == "local_adjustment"
 
 
+def test_a_closed_door_under_a_mask_meant_for_what_cannot_close_sets_that_instance_aside():
+    # A learned mask for a counter top that spills onto the cabinet below: "Cabinet is closed"
+    # says the mask lies on another object, not that the counter top must be opened first.
+    policy, frame = cabinet_in_view([("CounterTop", "PutObject")], 1.0)
+    frame.labels = {5: "CounterTop"}
+    world = view((-2.0, -2.0), shape=(80, 80))
+    first = policy.decide(frame, world)
+    assert first.action == "PutObject"
+    policy.feedback(first, False, "PutObject: Cabinet is closed", frame, world)
+    assert policy.subtasks == [("CounterTop", "PutObject")]      # no "open the counter top" inserted
+    frame.pose, frame.camera_position = (0.25, 0.0, 0.0), frame.camera_position + [0.25, 0.0, 0.0]
+    for _ in range(3):                       # nor the same mask again from one step further on
+        d = policy.decide(frame, world)
+        assert d is None or d.action != "PutObject"
+
+
 @pytest.mark.parametrize("stable_ids", [True, False])
 def test_an_interaction_that_failed_from_here_is_not_repeated_from_here(stable_ids):
     # Boxed in (no other pose to stand at), a door that would hit the robot would hit it again:

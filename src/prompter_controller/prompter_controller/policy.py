@@ -279,9 +279,9 @@ class Policy:
                 self._overlay(self.forgotten, cls).add_points(world, pts)
                 self.full.add(cls, pts, instance=self._id(frame, decision.instance))
                 self.stand = None
-            if "cannot be" in message:
+            if "cannot be" in message or ("is closed" in message and cls not in V.OPENABLE):
                 # the mask lies mostly on another object (a learned mask spilling over, or the
-                # wrong class): look elsewhere
+                # wrong class; a sink's mask that is a fridge's "is closed"): look elsewhere
                 self._set_aside(frame, cls, decision.instance, pts)
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
