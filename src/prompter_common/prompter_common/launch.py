@@ -34,6 +34,7 @@ SWITCHES = {
     "reach_margin": ("controller", "reach_margin", None),
     "instance_ids": ("controller", "instance_ids", ("stable", "per_frame")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
+    "floor_height": ("semantic_map", "floor_height", None),
     "profile": ("*", "profile", None),
     "instructions": ("runner", "instructions", ("goal", "goal+steps")),
 }
@@ -42,7 +43,8 @@ SWITCHES = {
 # numeric switches: (lowest, highest, what the error message asks for)
 RANGES = {"inflation_radius": (0.0, float("inf"), "metres >= 0"),
           "reach_margin": (0.0, 1.0, "metres from 0 to 1"),
-          "noise_strength": (0.0, 1.0, "a number from 0 to 1")}
+          "noise_strength": (0.0, 1.0, "a number from 0 to 1"),
+          "floor_height": (0.0, 1.0, "metres from 0 to 1")}
 
 
 class SwitchError(ValueError):
@@ -50,9 +52,11 @@ class SwitchError(ValueError):
 
 
 # a switch's value that brings others with it, unless they are set too: the learned network
-# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.22 on
-# held-out frames), so the robot acts only when the target looks half a metre nearer than reach
-IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5"}}
+# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.19 on
+# held-out frames), so the robot acts only when the target looks half a metre nearer than
+# reach, and the map counts as floor what lies less than 0.25 m above it (the floor read 3%
+# too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band)
+IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "floor_height": "0.25"}}
 
 
 def parse_sets(items: List[str]) -> Dict[str, str]:

@@ -45,12 +45,13 @@ def default_collocation():
 
 def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: int = 1000,
         world: Optional[World] = None, trace=None, collocation=None, parser=None,
-        instructions: str = "goal", perceiver=None, stable_ids=None) -> dict:
+        instructions: str = "goal", perceiver=None, stable_ids=None, floor_height: float = 0.05) -> dict:
     """One episode; returns the episode's record (as the graph runner's).  The plan is the oracle
     parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
     goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
     landmarks)``, by default the collocation core itself (the embedded model and its warm cache),
-    as the graph asks its service. ``perceiver`` replaces gt vision by the learned network."""
+    as the graph asks its service. ``perceiver`` replaces gt vision by the learned network;
+    ``floor_height`` is the map's (the semantic map node's parameter)."""
     own = world is None
     world = world or World(profile)
     t0 = time.perf_counter()
@@ -62,7 +63,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
         from prompter_perception.language.parser import join
         parsed = parser.parse(join(ep.instruction, ep.high_descs if instructions == "goal+steps" else ())).task
     plan = parsed.subtasks
-    smap = SemanticMap(camera_height=profile.camera.height)
+    smap = SemanticMap(camera_height=profile.camera.height, floor_height=floor_height)
     if params.search == "llm" and collocation is None:
         collocation = default_collocation()
     policy = Policy(profile, params, collocation)
@@ -125,7 +126,8 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
-                         "explore_unseen, profile, language, instructions, vision (gt or learned)")
+                         "explore_unseen, floor_height, profile, language, instructions, "
+                         "vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
@@ -133,7 +135,8 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "reach_margin", "instance_ids", "profile", "language", "instructions", "vision"}
+                                   "reach_margin", "instance_ids", "floor_height", "profile",
+                                   "language", "instructions", "vision"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
         if sets.get("vision", "gt") not in ("gt", "learned"):
@@ -167,7 +170,8 @@ def main(argv=None) -> int:
         for eid in ids:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
                       instructions=sets.get("instructions", "goal"), perceiver=perceiver,
-                      stable_ids=sets.get("instance_ids", "stable") == "stable")
+                      stable_ids=sets.get("instance_ids", "stable") == "stable",
+                      floor_height=float(sets.get("floor_height", 0.05)))
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

@@ -45,7 +45,8 @@ class SemanticMapNode(Node):
             grow=p("grow", True, "Widen the map when the camera sees past its edge."),
             max_size_m=p("max_size_m", 60.0, "The map never grows past this side, m."),
             camera_height=self.profile.camera.height,
-            floor_height=p("floor_height", 0.05, "Points lower than this are floor (explored, free), m."),
+            floor_height=p("floor_height", 0.05, "Points lower than this are floor (explored, free), m "
+                                                 "(vision:=learned sets 0.25)."),
             obstacle_max_height=None if max_height < 0 else max_height,
             max_depth=p("max_depth", 5.0, "Depth beyond this is ignored, m."),
             obstacle_min_points=p("obstacle_min_points", 2, "Points in the band that make a cell an obstacle."),
