@@ -25,6 +25,7 @@ setup(
             'prompter-benchmark = prompter_controller.benchmark:main',
             'prompter-benchmark-compare = prompter_controller.compare:main',
             'prompter-inprocess = prompter_controller.inprocess:main',
+            'prompter-vision-map = prompter_controller.vision_map:main',
         ],
     },
 )

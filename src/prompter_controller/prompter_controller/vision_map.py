@@ -1,0 +1,112 @@
+"""``prompter-vision-map``: what the learned depth does to the semantic map, as a picture.
+
+The robot looks around once from an episode's start (four quarter turns level, then four
+tilted down); the same frames build one map from the simulator's depth and one from the
+network's depth for each floor band given. Obstacles are dark, free floor grey; each panel
+says how much free floor its map holds. The maps are the semantic map's own (the mapping
+core), so a change to the network or to the map's parameters shows here first.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from prompter_common.camera import quaternion_to_rotation
+from prompter_mapping.semantic_map import SemanticMap
+
+LOOK_AROUND = ["RotateLeft"] * 4 + ["LookDown", "LookDown"] + ["RotateLeft"] * 4
+
+
+def look_around_maps(world, scene, perceiver, floor_heights: Sequence[float]):
+    """Maps of one look around, ``simulator depth`` and one per learned-depth floor band, and
+    the robot's (x, y)."""
+    obs = world.reset(scene)
+    start = obs.agent_pose[:2]
+    h = world.profile.camera.height
+    maps = {"simulator depth": SemanticMap(camera_height=h)}
+    for f in floor_heights:
+        maps[f"learned depth, floor below {f:g} m"] = SemanticMap(camera_height=h, floor_height=f)
+    for action in LOOK_AROUND + [None]:
+        position, q = obs.camera_pose
+        rotation = quaternion_to_rotation(q)
+        learned, _, _ = perceiver(obs.rgb, rotation)
+        for name, m in maps.items():
+            m.update(obs.depth if name == "simulator depth" else learned, None, {}, position, rotation,
+                     world.intrinsics)
+        if action is None:
+            break
+        obs = world.step(action, None).observation
+    return maps, start
+
+
+def free_floor_m2(m: SemanticMap) -> float:
+    return float((m.explored & ~m.obstacles).sum() * m.resolution ** 2)
+
+
+def draw(maps: Dict[str, SemanticMap], robot_xy, title: str, path, half_width_m: float = 5.0):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 5.4), squeeze=False)
+    for ax, (name, m) in zip(axes[0], maps.items()):
+        img = np.ones(m.obstacles.shape + (3,))
+        img[m.explored] = (0.85, 0.87, 0.9)
+        img[m.obstacles] = (0.2, 0.2, 0.25)
+        side = m.size * m.resolution
+        ax.imshow(img, origin="lower", extent=[m.origin[0], m.origin[0] + side, m.origin[1], m.origin[1] + side])
+        ax.plot(*robot_xy, "o", color="tab:red")
+        ax.set_title(f"{name}\nfree floor {free_floor_m2(m):.1f} m²", fontsize=11)
+        ax.set_xlim(robot_xy[0] - half_width_m, robot_xy[0] + half_width_m)
+        ax.set_ylim(robot_xy[1] - half_width_m, robot_xy[1] + half_width_m)
+        ax.set_xlabel("x (m, map)")
+    axes[0][0].set_ylabel("y (m, map)")
+    fig.suptitle(title)
+    fig.tight_layout(rect=[0, 0, 1, 0.92])
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def main(argv: List[str] = None) -> int:
+    from prompter_common.profile import ProfileError, load_profile
+    from prompter_perception.vision.model import ModelError, Perceiver
+    from prompter_sim_bridge import episodes
+    from prompter_sim_bridge.world.world import World
+
+    ap = argparse.ArgumentParser(prog="prompter-vision-map", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", required=True, help="an episode id (prompter-sim-episodes lists them)")
+    ap.add_argument("--scenes", choices=episodes.SOURCES, default=None,
+                    help="default: alfred when --alfred-root is given, else procedural")
+    ap.add_argument("--alfred-root", default="")
+    ap.add_argument("--weights", default=None, help="default: the shipped weights")
+    ap.add_argument("--floor-height", type=float, nargs="+", default=[0.05, 0.25],
+                    help="the map's floor band for the learned-depth maps, m (one panel each)")
+    ap.add_argument("--profile", default="alfred_agent")
+    ap.add_argument("--out", default="vision_map.png")
+    a = ap.parse_args(argv)
+    try:
+        profile = load_profile(a.profile)
+        source = episodes.make_source(a.scenes or ("alfred" if a.alfred_root else "procedural"), a.alfred_root or None)
+        scene = source.load(a.episode)
+        perceiver = Perceiver(profile, a.weights)
+    except (ProfileError, episodes.EpisodeError, ModelError) as e:
+        print(f"prompter-vision-map: {e}", file=sys.stderr)
+        return 2
+    world = World(profile)
+    try:
+        maps, start = look_around_maps(world, scene, perceiver, a.floor_height)
+    finally:
+        world.close()
+    draw(maps, start, f"One look around from the start of {a.episode.split('/')[0]}: obstacles dark, free floor grey",
+         a.out)
+    for name, m in maps.items():
+        print(f"{name}: free floor {free_floor_m2(m):.1f} m²")
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
