@@ -1,6 +1,7 @@
 """``prompter-vision-eval``: the vision network measured on held-out frames.
 
-- Depth: AbsRel (mean |d - d*| / d*) and RMSE in metres, over every pixel.
+- Depth: AbsRel (mean |d - d*| / d*) and RMSE in metres, over every pixel; and AbsRel over
+  the pixels of pickupable objects alone (what the agent must reach).
 - Instances: mask AP at IoU 0.5 per class (COCO-style all-point interpolation over the
   instances of all frames, ranked by score), averaged over the classes present; ground-truth
   instances under ``MIN_GT_AREA`` pixels are not counted (nothing can be seen of them).
@@ -28,6 +29,7 @@ from .model import CLASSES, ModelError, Perceiver
 
 MIN_GT_AREA = 16                     # pixels at full resolution
 SMALL = frozenset(V.PICKUPABLE)
+SMALL_INDEX = np.array([c in SMALL for c in CLASSES])     # class index -> pickupable
 
 
 def match(pred: np.ndarray, pred_labels, gt: np.ndarray, gt_classes: np.ndarray):
@@ -73,6 +75,7 @@ def average_precision(scored: List[tuple], n_gt: int) -> float:
 
 def evaluate(perceiver: Perceiver, frames, progress: bool = True) -> Dict:
     absrel, sq, n_px, ms = 0.0, 0.0, 0, []
+    obj_rel, obj_px = 0.0, 0
     scored, n_gt, found = defaultdict(list), defaultdict(int), defaultdict(int)
     for i in tqdm(range(len(frames)), desc="frames", disable=not progress):
         t = time.perf_counter()
@@ -82,6 +85,9 @@ def evaluate(perceiver: Perceiver, frames, progress: bool = True) -> Dict:
         absrel += float((np.abs(depth - gt_d) / gt_d).sum())
         sq += float(((depth - gt_d) ** 2).sum())
         n_px += gt_d.size
+        obj = SMALL_INDEX[frames.classes[i]]
+        obj_rel += float((np.abs(depth - gt_d) / gt_d)[obj].sum())
+        obj_px += int(obj.sum())
         preds, gts = match(inst, labels, frames.instances[i].astype(np.int32), frames.classes[i])
         for cls, score, tp in preds:
             scored[cls].append((score, tp))
@@ -91,7 +97,8 @@ def evaluate(perceiver: Perceiver, frames, progress: bool = True) -> Dict:
     ap = {c: average_precision(scored[c], n) for c, n in n_gt.items()}
     small = {c: found[c] / n_gt[c] for c in n_gt if c in SMALL}
     small_n = sum(n_gt[c] for c in small)
-    return {"abs_rel": absrel / n_px, "rmse": (sq / n_px) ** 0.5, "ap50": float(np.nanmean(list(ap.values()))),
+    return {"abs_rel": absrel / n_px, "rmse": (sq / n_px) ** 0.5, "abs_rel_objects": obj_rel / max(obj_px, 1),
+            "ap50": float(np.nanmean(list(ap.values()))),
             "ap50_per_class": ap, "n_gt": dict(n_gt), "small_recall": small,
             "small_recall_all": sum(found[c] for c in small) / max(small_n, 1),
             "ms_median": float(np.median(ms)), "frames": len(frames)}
@@ -114,7 +121,7 @@ def main(argv=None) -> int:
     r = evaluate(perceiver, frames)
     print(f"frames {r['frames']}; {r['ms_median']:.1f} ms per frame ({1000 / r['ms_median']:.1f} frames/s, "
           f"{args.threads} thread{'s' if args.threads > 1 else ''})")
-    print(f"depth AbsRel {r['abs_rel']:.3f}, RMSE {r['rmse']:.3f} m")
+    print(f"depth AbsRel {r['abs_rel']:.3f}, RMSE {r['rmse']:.3f} m; on pickupable objects AbsRel {r['abs_rel_objects']:.3f}")
     print("mask AP50 per class (ground-truth instances):")
     for c, ap in sorted(r["ap50_per_class"].items(), key=lambda kv: -r["n_gt"][kv[0]]):
         print(f"  {c:20s} {ap:.2f} ({r['n_gt'][c]})")
