@@ -1,8 +1,8 @@
 """``prompter-vision-map``: what the learned depth does to the semantic map, as a picture.
 
-The robot looks around once from an episode's start (four quarter turns level, then four
-tilted down); the same frames build one map from the simulator's depth and one from the
-network's depth for each floor band given. Obstacles are dark, free floor grey; each panel
+The robot looks around once from an episode's start (four quarter turns at the start's
+horizon, then four more two tilt steps lower); the same frames build one map from the
+simulator's depth and one from the network's depth for each floor band given. Obstacles are dark, free floor grey; each panel
 says how much free floor its map holds. The maps are the semantic map's own (the mapping
 core), so a change to the network or to the map's parameters shows here first.
 """
