@@ -52,7 +52,7 @@ class SwitchError(ValueError):
 
 
 # a switch's value that brings others with it, unless they are set too: the learned network
-# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.19 on
+# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.22 on
 # held-out frames), so the robot acts only when the target looks half a metre nearer than
 # reach, and the map counts as floor what lies less than 0.25 m above it (the floor read 3%
 # too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band)

@@ -2,9 +2,10 @@
 
 The robot looks around once from an episode's start (four quarter turns at the start's
 horizon, then four more two tilt steps lower); the same frames build one map from the
-simulator's depth and one from the network's depth for each floor band given. Obstacles are dark, free floor grey; each panel
-says how much free floor its map holds. The maps are the semantic map's own (the mapping
-core), so a change to the network or to the map's parameters shows here first.
+simulator's depth and one from the network's depth for each floor band given. Obstacles are
+dark, free floor grey; each panel says how much free floor its map holds. The maps are the
+semantic map's own (the mapping core), so a change to the network or to the map's parameters
+shows here first.
 """
 from __future__ import annotations
 

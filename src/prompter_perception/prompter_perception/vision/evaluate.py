@@ -121,7 +121,8 @@ def main(argv=None) -> int:
     r = evaluate(perceiver, frames)
     print(f"frames {r['frames']}; {r['ms_median']:.1f} ms per frame ({1000 / r['ms_median']:.1f} frames/s, "
           f"{args.threads} thread{'s' if args.threads > 1 else ''})")
-    print(f"depth AbsRel {r['abs_rel']:.3f}, RMSE {r['rmse']:.3f} m; on pickupable objects AbsRel {r['abs_rel_objects']:.3f}")
+    print(f"depth AbsRel {r['abs_rel']:.3f}, RMSE {r['rmse']:.3f} m; "
+          f"on pickupable objects AbsRel {r['abs_rel_objects']:.3f}")
     print("mask AP50 per class (ground-truth instances):")
     for c, ap in sorted(r["ap50_per_class"].items(), key=lambda kv: -r["n_gt"][kv[0]]):
         print(f"  {c:20s} {ap:.2f} ({r['n_gt'][c]})")
