@@ -45,13 +45,13 @@ def default_collocation():
 
 def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: int = 1000,
         world: Optional[World] = None, trace=None, collocation=None, parser=None,
-        instructions: str = "goal", perceiver=None, stable_ids=None, floor_height: float = 0.05) -> dict:
+        instructions: str = "goal", perceiver=None, stable_ids=None, map_params: Optional[dict] = None) -> dict:
     """One episode; returns the episode's record (as the graph runner's).  The plan is the oracle
     parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
     goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
     landmarks)``, by default the collocation core itself (the embedded model and its warm cache),
     as the graph asks its service. ``perceiver`` replaces gt vision by the learned network;
-    ``floor_height`` is the map's (the semantic map node's parameter)."""
+    ``map_params`` go to the semantic map (the node's parameters, e.g. ``floor_height``)."""
     own = world is None
     world = world or World(profile)
     t0 = time.perf_counter()
@@ -63,7 +63,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
         from prompter_perception.language.parser import join
         parsed = parser.parse(join(ep.instruction, ep.high_descs if instructions == "goal+steps" else ())).task
     plan = parsed.subtasks
-    smap = SemanticMap(camera_height=profile.camera.height, floor_height=floor_height)
+    smap = SemanticMap(camera_height=profile.camera.height, **(map_params or {}))
     if params.search == "llm" and collocation is None:
         collocation = default_collocation()
     policy = Policy(profile, params, collocation)
@@ -171,7 +171,7 @@ def main(argv=None) -> int:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
                       instructions=sets.get("instructions", "goal"), perceiver=perceiver,
                       stable_ids=sets.get("instance_ids", "stable") == "stable",
-                      floor_height=float(sets.get("floor_height", 0.05)))
+                      map_params={"floor_height": float(sets["floor_height"])} if "floor_height" in sets else None)
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

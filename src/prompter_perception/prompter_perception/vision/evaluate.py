@@ -26,10 +26,10 @@ from prompter_common.profile import load_profile
 
 from .data import DatasetError, load_frames
 from .model import CLASSES, ModelError, Perceiver
+from .model import SMALL as SMALL_INDEX          # class index -> pickupable
 
 MIN_GT_AREA = 16                     # pixels at full resolution
 SMALL = frozenset(V.PICKUPABLE)
-SMALL_INDEX = np.array([c in SMALL for c in CLASSES])     # class index -> pickupable
 
 
 def match(pred: np.ndarray, pred_labels, gt: np.ndarray, gt_classes: np.ndarray):
