@@ -21,13 +21,14 @@ def parser():
 def test_the_shipped_weights_fit_the_size_limit_and_were_trained_on_train_only(parser):
     assert DEFAULT_WEIGHTS.stat().st_size <= 30e6
     assert parser.info["examples"] > 20000          # ALFRED's train annotations, not a valid split
+    assert parser.memory is not None and parser.info["memory_goals"] == parser.info["examples"]
 
 
 @pytest.mark.skipif(not ALFRED.is_dir(), reason="needs ../shared/alfred")
 def test_goal_only_parses_of_valid_seen_are_mostly_exact(parser):
     r = evaluate(parser, load_split(ALFRED, "valid_seen"), steps=False)
     assert r["n"] == 820
-    assert r["exact"] >= 80.0, r          # 81.3% measured at release (FILM's BERTs: 81.5%)
+    assert r["exact"] >= 81.5, r          # 82.3% measured at release (FILM's BERTs: 81.5%; without the memory 81.3%)
 
 
 def test_plain_instructions_give_their_task(parser):

@@ -59,11 +59,31 @@ def test_a_small_run_learns_and_its_saved_weights_parse_the_same(tiny_alfred, tm
     p = parser.parse("Place the pencil inside a drawer.").task
     assert (a.task_type, a.object_target) == ("pick_cool_then_place_in_recep", "Apple")
     assert (p.task_type, p.object_target, p.parent_target) == ("pick_and_place_simple", "Pencil", "Drawer")
-    # the file holds only what training changed: no frozen embeddings
+    # the file holds only what training changed (no frozen embeddings), in float16, and the memory
     from safetensors import safe_open
     with safe_open(str(out), framework="pt") as f:
         assert not any(k.startswith(M.FROZEN) for k in f.keys())
-        assert all(f.get_tensor(k).dtype == torch.float16 for k in f.keys())
+        assert all(f.get_tensor(k).dtype == torch.float16 for k in f.keys() if not k.startswith("memory."))
+        assert f.get_tensor("memory.codes").dtype == torch.int8
+
+
+def test_the_memory_holds_every_training_goal_and_recalls_what_it_asked_for(tiny_alfred, tmp_path):
+    out = tmp_path / "parser.safetensors"
+    train(load_split(tiny_alfred, "train"), out, epochs=1, batch_size=8, log=lambda s: None)
+    parser = LearnedParser(out)
+    assert parser.memory is not None and parser.memory.keys.shape[0] == 32 == parser.info["memory_goals"]
+    with torch.no_grad():
+        enc = parser.tokenizer(["Place the pencil inside a drawer.", "Put a cold apple on the counter."],
+                               return_tensors="pt", padding=True)
+        share = parser.memory.log_share(parser.net.pool(enc["input_ids"], enc["attention_mask"]))
+    names = parser.labels.classes
+    assert [names["object_target"][int(i)] for i in share["object_target"].argmax(1)] == ["Pencil", "Apple"]
+    assert [names["task_type"][int(i)] for i in share["task_type"].argmax(1)] == [
+        "pick_and_place_simple", "pick_cool_then_place_in_recep"]
+    # --memory-only builds it again over the same weights, which then parse the same
+    before = parser.parse("Put a pencil in the drawer.").task
+    assert train_main(["--alfred-root", str(tiny_alfred), "--out", str(out), "--memory-only", "--threads", "1"]) == 0
+    assert LearnedParser(out).parse("Put a pencil in the drawer.").task == before
 
 
 def test_training_on_a_valid_split_is_refused(tiny_alfred, capsys):

@@ -5,19 +5,20 @@ log-probabilities, and only tuples seen in ALFRED's training annotations (with a
 allowed by its task rules are candidates, so the parser never proposes an impossible combination
 (a sliced mug, a movable receptacle in a simple pick-and-place).  The confidence is the best tuple's share of the candidates'
 probability mass: near 1 for a clear English instruction, low for gibberish or an object the
-vocabulary does not have.
+vocabulary does not have.  Where the weights file holds a memory of the training goals, what
+the nearest of them asked for is added to the score (``memory.py``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 import torch
 
 from prompter_common.task_templates import Task, expand
 
-from . import model as M
+from . import memory, model as M
 from .data import FIELDS
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parent.parent / "data" / "language" / "parser.safetensors"
@@ -49,16 +50,18 @@ class LearnedParser:
     def __init__(self, weights=DEFAULT_WEIGHTS, threads: Optional[int] = None):
         if threads:
             torch.set_num_threads(threads)
-        self.net, self.labels, self.info = M.load(weights)
+        self.net, self.labels, self.info, self.memory = M.load(weights)
         self.tokenizer = M.tokenizer()
 
     @torch.no_grad()
-    def scores(self, texts) -> Dict[str, torch.Tensor]:
-        """Log-probabilities per head for a batch of texts."""
+    def scores(self, texts) -> Tuple[Dict[str, torch.Tensor], Optional[Dict[str, torch.Tensor]]]:
+        """Log-probabilities per head for a batch of texts, and per field the log share of each
+        value among the nearest training goals (None without a memory)."""
         enc = self.tokenizer([t[:MAX_CHARS] for t in texts], truncation=True, max_length=M.MAX_TOKENS,
                              padding=True, return_tensors="pt")
-        logits = self.net(enc["input_ids"], enc["attention_mask"], enc.get("token_type_ids"))
-        return {h: torch.log_softmax(v, dim=-1) for h, v in logits.items()}
+        pooled = self.net.pool(enc["input_ids"], enc["attention_mask"], enc.get("token_type_ids"))
+        logp = {h: torch.log_softmax(v, dim=-1) for h, v in self.net.classify(pooled).items()}
+        return logp, (self.memory.log_share(pooled) if self.memory is not None else None)
 
     def parse(self, text: str) -> Parse:
         return self.parse_batch([text])[0]
@@ -69,10 +72,12 @@ class LearnedParser:
                 raise ParseError(f"an instruction must be text, got {type(t).__name__}")
             if not any(c.isalnum() for c in t):
                 raise ParseError("the instruction is empty (no letters or digits)")
-        logp = self.scores(texts)
+        logp, recalled = self.scores(texts)
         idx = self.labels.tuple_index                                    # (T, 5)
         joint = sum(logp[f][:, idx[:, k]] for k, f in enumerate(FIELDS))   # (B, T)
         joint[:, :len(self.labels.tuples)] += SEEN_BONUS
+        if recalled is not None:
+            joint += memory.WEIGHT * sum(recalled[f][:, idx[:, k]] for k, f in enumerate(FIELDS))
         share = torch.softmax(joint, dim=-1)
         out = []
         for b in range(len(texts)):

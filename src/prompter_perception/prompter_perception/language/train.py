@@ -1,10 +1,11 @@
 """``prompter-language-train``: fine-tune the parser on ALFRED's train annotations.
 
 Reproduces the shipped weights (``prompter_perception/data/language/parser.safetensors``) from
-the data on a CPU.  Every annotation is one example per epoch, read either as its goal alone or
-as goal + step-by-step instructions (drawn anew each epoch), so one network serves both of the
-paper's input rows.  The weights are written after every epoch (atomically), so an interrupted
-run keeps its last finished epoch.
+the data on a CPU, and last embeds every training goal into the parser's memory (``memory.py``;
+``--memory-only`` does just that for weights already trained).  Every annotation is one example
+per epoch, read either as its goal alone or as goal + step-by-step instructions (drawn anew each
+epoch), so one network serves both of the paper's input rows.  The weights are written after
+every epoch (atomically), so an interrupted run keeps its last finished epoch.
 """
 from __future__ import annotations
 
@@ -18,8 +19,8 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from . import model as M
-from .data import HEADS, DataError, load_split
+from . import memory, model as M
+from .data import FIELDS, HEADS, DataError, load_split
 from .parser import DEFAULT_WEIGHTS, join
 
 
@@ -83,6 +84,33 @@ def train(examples, out: Path, epochs: int = 4, batch_size: int = 32, lr: float 
         os.replace(tmp, out)
         log(f"epoch {epoch + 1}/{epochs}: mean loss {total / max(n, 1):.4f}, {elapsed / 60:.1f} min so far, "
             f"weights {size / 1e6:.1f} MB -> {out}")
+    return add_memory(net, labels, examples, out, info, tok, log)
+
+
+@torch.no_grad()
+def add_memory(net: M.ParserNet, labels: M.Labels, examples, out: Path, info: dict, tok=None, log=print,
+               batch_size: int = 64) -> dict:
+    """Embed every training goal with the trained encoder and write the weights again with
+    that memory (``memory.py``); returns the info, with the memory's size and time."""
+    from tqdm import tqdm
+    tok = tok or M.tokenizer()
+    start = time.monotonic()
+    net.eval()
+    goals = [e.goal for e in examples]
+    order = sorted(range(len(goals)), key=lambda k: len(goals[k]))      # little padding
+    pooled = torch.zeros(len(goals), net.encoder.config.hidden_size)
+    for i in tqdm(range(0, len(order), batch_size), desc="memory", unit="batch", file=sys.stderr, mininterval=10):
+        part = order[i:i + batch_size]
+        enc = tok([goals[k] for k in part], truncation=True, max_length=M.MAX_TOKENS, padding=True,
+                  return_tensors="pt")
+        pooled[part] = net.pool(enc["input_ids"], enc["attention_mask"])
+    targets = [[labels.index[f][e.label(f)] for f in FIELDS] for e in examples]
+    info = dict(info, memory_goals=len(goals), memory_seconds=round(time.monotonic() - start, 1))
+    tmp = out.with_suffix(".partial")
+    size = M.save(net, labels, tmp, info, memory.build(pooled, targets))
+    os.replace(tmp, out)
+    log(f"memory of {len(goals)} training goals in {info['memory_seconds']:.0f} s; "
+        f"weights {size / 1e6:.1f} MB -> {out}")
     return info
 
 
@@ -99,6 +127,8 @@ def main(argv=None) -> int:
                     help="share of examples read with their step-by-step instructions each epoch")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=os.cpu_count(), help="torch CPU threads")
+    ap.add_argument("--memory-only", action="store_true",
+                    help="keep the trained weights at --out and only build their memory of the training goals anew")
     args = ap.parse_args(argv)
     if args.split.startswith(("valid", "test")):
         print(f"refusing to train on {args.split!r}: the valid and test splits are for measuring", file=sys.stderr)
@@ -107,6 +137,13 @@ def main(argv=None) -> int:
     try:
         examples = load_split(args.alfred_root, args.split)
         print(f"{len(examples)} annotations from {args.split}", flush=True)
+        if args.memory_only:
+            net, labels, info, _ = M.load(args.out)
+            unknown = sorted({e.parse() for e in examples} - set(labels.tuples))
+            if unknown:
+                raise M.ModelError(f"{args.out} was not trained on this split (it never saw {unknown[0]})")
+            add_memory(net, labels, examples, Path(args.out), info)
+            return 0
         info = train(examples, Path(args.out), args.epochs, args.batch_size, args.lr, args.head_lr,
                      args.steps_share, args.seed)
     except (DataError, M.ModelError) as e:

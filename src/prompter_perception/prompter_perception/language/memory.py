@@ -1,0 +1,74 @@
+"""Recall of the training annotations: what the annotators who wrote the nearest goals asked for.
+
+The heads generalise; the memory remembers.  Every training goal's embedding (the fine-tuned
+encoder's pooled vector) is kept, and a parse's score adds, per field, the log of the share of
+its value among the ``K`` most similar training goals (cosine similarity, weighted by a softmax
+at temperature ``TAU``), times ``WEIGHT`` (kNN-LM-style interpolation; Khandelwal et al. 2020).
+Annotators reuse their phrasings ("put a clean spoon on the table"), and for such goals the
+labels of the same words in training say more than a head trained across all of them.
+
+To stay small the embeddings are projected on their first ``DIM`` principal axes and stored as
+int8 (21 025 goals: 1.3 MB).  Only goals are kept: with steps the query still finds the goal
+nearest in meaning, and on valid_seen a memory of goal + steps readings was no better (89.1%
+against 89.0%) at ten times the embedding time.
+"""
+from __future__ import annotations
+
+from typing import Dict, List
+
+import torch
+
+from .data import FIELDS
+
+# measured on valid_seen goal only with the shipped weights (exact match, 820 annotations): no
+# memory 81.3%; full-width float embeddings, K 8-64, TAU 0.02-0.1, WEIGHT 0.25-1: 81.6-82.9%;
+# these values, 64 int8 axes (what ships): 82.3%
+K, TAU, WEIGHT, DIM = 16, 0.05, 0.5, 64
+FLOOR = 1e-3           # a value none of the neighbours has keeps log(FLOOR), not minus infinity
+PREFIX = "memory."
+
+
+class Memory:
+    """The stored goals as tensors: ``mean`` (E,), ``axes`` (E, DIM), ``codes`` (N, DIM) int8,
+    ``scale`` (1,), and one (N,) class-index tensor per field (``label.<field>``)."""
+
+    def __init__(self, tensors: Dict[str, torch.Tensor], n_classes: Dict[str, int]):
+        missing = [k for k in ("mean", "axes", "codes", "scale") + tuple(f"label.{f}" for f in FIELDS)
+                   if k not in tensors]
+        if missing:
+            raise ValueError(f"the memory lacks {missing}")
+        self.mean, self.axes = tensors["mean"].float(), tensors["axes"].float()
+        keys = tensors["codes"].float() * tensors["scale"].float()
+        self.keys = torch.nn.functional.normalize(keys, dim=1)
+        self.labels = {f: tensors[f"label.{f}"].long() for f in FIELDS}
+        self.n_classes = n_classes
+
+    def project(self, pooled: torch.Tensor) -> torch.Tensor:
+        return torch.nn.functional.normalize((pooled.float() - self.mean) @ self.axes, dim=1)
+
+    def log_share(self, pooled: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """Per field, (B, classes) log of each value's share among the nearest training goals."""
+        sim = self.project(pooled) @ self.keys.T
+        top, which = sim.topk(min(K, sim.shape[1]), dim=1)
+        w = torch.softmax(top / TAU, dim=1)
+        out = {}
+        for f in FIELDS:
+            share = torch.zeros(len(pooled), self.n_classes[f]).scatter_add_(1, self.labels[f][which], w)
+            out[f] = torch.log(share + FLOOR)
+        return out
+
+
+def build(pooled: torch.Tensor, targets: List[List[int]]) -> Dict[str, torch.Tensor]:
+    """The memory's tensors from the training goals' pooled embeddings (N, E) and their class
+    indices per field (N lists in ``FIELDS`` order)."""
+    pooled = pooled.float()
+    mean = pooled.mean(0)
+    dim = min(DIM, pooled.shape[0] - 1, pooled.shape[1])
+    _, _, axes = torch.pca_lowrank(pooled - mean, q=dim, center=False, niter=6)
+    projected = (pooled - mean) @ axes
+    scale = projected.abs().max().clamp(min=1e-8) / 127
+    t = {"mean": mean.half(), "axes": axes.half(), "scale": scale.reshape(1),
+         "codes": torch.round(projected / scale).clamp(-127, 127).to(torch.int8)}
+    y = torch.tensor(targets, dtype=torch.int16)
+    t.update({f"label.{f}": y[:, j].contiguous() for j, f in enumerate(FIELDS)})
+    return t
