@@ -1,6 +1,7 @@
 """Training the parser: ALFRED's files read strictly, a small run that learns and whose saved
 weights parse exactly as the network did, and valid splits refused as training data."""
 import json
+import math
 
 import pytest
 import torch
@@ -99,3 +100,17 @@ def test_weights_that_are_not_a_parsers_are_a_clear_error(tmp_path):
         LearnedParser(bad)
     with pytest.raises(M.ModelError, match="prompter-language-train"):
         LearnedParser(tmp_path / "missing.safetensors")
+
+
+def test_the_memory_can_move_a_score_by_less_than_a_confident_heads_margin():
+    from prompter_perception.language import memory
+    from prompter_perception.language.data import FIELDS
+    torch.manual_seed(0)
+    # 40 goals whose neighbours vote unanimously (class k % 3 in every field)
+    m = memory.Memory(memory.build(torch.randn(40, 8), [[k % 3] * len(FIELDS) for k in range(40)]),
+                      {f: 3 for f in FIELDS})
+    share = m.log_share(torch.randn(6, 8))
+    for f in FIELDS:
+        assert torch.allclose(share[f].exp().sum(1), torch.tensor(1.0 + 3 * memory.FLOOR))
+        spread = memory.WEIGHT * (share[f].max(1).values - share[f].min(1).values)
+        assert float(spread.max()) <= memory.WEIGHT * math.log((1 + memory.FLOOR) / memory.FLOOR) + 1e-5 < 0.8

@@ -20,11 +20,16 @@ import torch
 
 from .data import FIELDS
 
-# measured on valid_seen goal only with the shipped weights (exact match, 820 annotations): no
-# memory 81.3%; full-width float embeddings, K 8-64, TAU 0.02-0.1, WEIGHT 0.25-1: 81.6-82.9%;
-# these values, 64 int8 axes (what ships): 82.3%
-K, TAU, WEIGHT, DIM = 16, 0.05, 0.5, 64
-FLOOR = 1e-3           # a value none of the neighbours has keeps log(FLOOR), not minus infinity
+# The memory breaks the heads' close calls and no more: a value none of the neighbours has
+# costs at most WEIGHT * log((1 + FLOOR) / FLOOR) = 0.76 nats against one they all have.
+# Measured with the shipped weights, exact match (valid_seen 820 goals / the same + steps / 300
+# template instructions over every allowed tuple / the first 21 procedural rooms and houses):
+#   no memory                 81.3% / 89.0% / 77.0% / 36 of 42
+#   these values              82.3% / 89.4% / 74.7% / 35 of 42
+#   FLOOR 1e-3, WEIGHT 0.5    82.3% / 89.1% / 64.0% / 30 of 42 (ALFRED's habits, a mug called a
+#                             cup, overrule what the procedural text says)
+K, TAU, WEIGHT, DIM = 16, 0.05, 0.25, 64
+FLOOR = 0.05
 PREFIX = "memory."
 
 
