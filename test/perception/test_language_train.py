@@ -1,5 +1,6 @@
 """Training the parser: ALFRED's files read strictly, a small run that learns and whose saved
-weights parse exactly as the network did, and valid splits refused as training data."""
+weights parse exactly as the network did, its memory of the training goals, and valid splits
+refused as training data."""
 import json
 import math
 

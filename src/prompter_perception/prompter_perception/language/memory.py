@@ -1,16 +1,16 @@
 """Recall of the training annotations: what the annotators who wrote the nearest goals asked for.
 
 The heads generalise; the memory remembers.  Every training goal's embedding (the fine-tuned
-encoder's pooled vector) is kept, and a parse's score adds, per field, the log of the share of
-its value among the ``K`` most similar training goals (cosine similarity, weighted by a softmax
-at temperature ``TAU``), times ``WEIGHT`` (kNN-LM-style interpolation; Khandelwal et al. 2020).
+encoder's pooled vector) is kept, and a parse's score adds, per field, ``WEIGHT`` times the log
+of ``FLOOR`` plus the share of its value among the ``K`` most similar training goals (cosine
+similarity, weighted by a softmax at temperature ``TAU``; kNN-LM's idea, Khandelwal et al. 2020).
 Annotators reuse their phrasings ("put a clean spoon on the table"), and for such goals the
 labels of the same words in training say more than a head trained across all of them.
 
 To stay small the embeddings are projected on their first ``DIM`` principal axes and stored as
 int8 (21 025 goals: 1.3 MB).  Only goals are kept: with steps the query still finds the goal
-nearest in meaning, and on valid_seen a memory of goal + steps readings was no better (89.1%
-against 89.0%) at ten times the embedding time.
+nearest in meaning, and a memory of goal + steps readings as well scored no higher on valid_seen
+with steps (89.1%) at ten times the embedding time.
 """
 from __future__ import annotations
 
