@@ -67,3 +67,25 @@ def test_rclpy_s_own_executor_still_resubmits_a_waiting_task(ros_context):
     if most <= 2:
         pytest.fail("rclpy no longer resubmits waiting tasks: QueueOnceExecutor is no longer needed")
     assert most > 50
+
+
+def test_a_node_still_loading_stops_at_once_on_sigterm():
+    """A node whose constructor loads a model for long (the parser: seconds on a busy machine)
+    is in the graph already; SIGTERM must stop it then, not once the load is done."""
+    import signal
+    import subprocess
+    import sys
+    code = ("import time\n"
+            "from prompter_common.node_support import main_for\n"
+            "print('loading', flush=True)\n"
+            "raise SystemExit(main_for(lambda: time.sleep(60)))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "loading"
+        time.sleep(1.0)            # inside the load
+        start = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == 0
+        assert time.monotonic() - start < 8.0      # the 5 s exit grace at most, not the 60 s load
+    finally:
+        proc.kill()
