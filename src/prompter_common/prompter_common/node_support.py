@@ -169,11 +169,11 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> int:
     # thread's stack to its log (Graph.stop does so before it resorts to SIGKILL)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     stop = threading.Event()
-    building = [True]
+    node = executor = None
 
     def on_signal(*_):
         stop.set()
-        if building[0]:
+        if node is None:
             # a node still loading a model appears in the graph already; it stops now, not
             # seconds later when the model is loaded (the supervisor waits 10 s, then kills)
             raise KeyboardInterrupt
@@ -181,11 +181,9 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
     code = 0
     try:
         node = factory()
-        building[0] = False
         executor = QueueOnceExecutor(num_threads=threads)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():

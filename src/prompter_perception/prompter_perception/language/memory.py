@@ -45,6 +45,7 @@ class Memory:
         self.mean, self.axes = tensors["mean"].float(), tensors["axes"].float()
         keys = tensors["codes"].float() * tensors["scale"].float()
         self.keys = torch.nn.functional.normalize(keys, dim=1)
+        self._keys_t = self.keys.T.contiguous()          # (DIM, N): each parse's product reads it in order
         self.labels = {f: tensors[f"label.{f}"].long() for f in FIELDS}
         self.n_classes = n_classes
 
@@ -53,7 +54,7 @@ class Memory:
 
     def log_share(self, pooled: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Per field, (B, classes) log of each value's share among the nearest training goals."""
-        sim = self.project(pooled) @ self.keys.T
+        sim = self.project(pooled) @ self._keys_t
         top, which = sim.topk(min(K, sim.shape[1]), dim=1)
         w = torch.softmax(top / TAU, dim=1)
         out = {}
