@@ -18,11 +18,11 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
                                              ("llm", "procedural/room/pick_and_place_simple/3")])
 def test_short_episode_succeeds_through_the_whole_graph(ros_context, tmp_path, search, episode):
     picture = tmp_path / "map.png"
-    cache = tmp_path / "collocation_cache"
-    # llm: a one-shuffle prompt the shipped cache does not hold, so the service must run the model
+    # llm: the service answers from its shipped warm cache (test_graph_collocation runs the model
+    # itself over DDS; here it would only add a minute of model time)
     params = node_parameters(None, parse_sets([f"search={search}"]),
                              {"sim_bridge": {"scenes": "procedural"}, "semantic_map": {"png_path": str(picture)},
-                              "collocation": {"shuffles": 1, "contexts": 2, "cache_dir": str(cache)}})
+                              "collocation": {"cache_dir": str(tmp_path / "collocation_cache")}})
     graph = Graph(params, domain_id=int(os.environ["ROS_DOMAIN_ID"]), log_dir=str(tmp_path)).start()
     node = rclpy.create_node("episode_client", context=ros_context)
     executor = QueueOnceExecutor(num_threads=2, context=ros_context)
@@ -40,7 +40,8 @@ def test_short_episode_succeeds_through_the_whole_graph(ros_context, tmp_path, s
         assert picture.read_bytes()[:4] == b"\x89PNG"
         assert graph.dead() is None
         # the controller's search asked llm/collocation exactly when it was told to
-        assert any(cache.glob("*.json")) == (search == "llm")
+        asked = "llm/collocation: " in (tmp_path / "controller.log").read_text()
+        assert asked == (search == "llm")
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -170,6 +170,8 @@ class ControllerNode(Node):
                  self.collocation_timeout)
         if not r.success:
             raise RuntimeError(f"llm/collocation: {r.message}")
+        self.get_logger().info(f"llm/collocation: {len(targets)} targets x {len(landmarks)} landmarks "
+                               f"({'cached' if r.from_cache else 'computed'}, {r.model})")
         return np.asarray(r.probabilities, dtype=float).reshape(len(targets), len(landmarks))
 
     def on_goal(self, handle):

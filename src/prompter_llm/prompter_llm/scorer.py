@@ -18,6 +18,11 @@ from __future__ import annotations
 import copy
 import hashlib
 import importlib.metadata
+import json
+import os
+import shutil
+import sys
+import tempfile
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
@@ -68,27 +73,74 @@ def fingerprint(model: str) -> str:
     return h.hexdigest()
 
 
+def converted_copy(gguf_path: str) -> Path:
+    """Where a GGUF model's de-quantised copy is kept: beside the score cache, keyed by the
+    file's contents ($PROMPTER_LLM_CACHE/models/<sha256[:16]>)."""
+    from .collocation import default_cache_dir
+    return default_cache_dir() / "models" / fingerprint(gguf_path)[:16]
+
+
 class Scorer:
     def __init__(self, model: str = "", device: str = "cpu", max_pack_tokens: int = 1024, threads: int = 0):
         import torch
-        from transformers import AutoModelForCausalLM, AutoTokenizer
         if threads > 0:
             torch.set_num_threads(threads)
         self.torch = torch
         directory, gguf = resolve(model)
         self.path = str(Path(directory) / gguf) if gguf else directory
         self.name = Path(self.path).stem
-        kw = {"gguf_file": gguf} if gguf else {}
-        try:
-            self.tokenizer = AutoTokenizer.from_pretrained(directory, **kw)
-            self.model = AutoModelForCausalLM.from_pretrained(directory, dtype=torch.float32, **kw)
-        except Exception as e:  # transformers raises many kinds; the user needs the path and the cause
-            raise ModelError(f"could not load {self.path}: {e}") from e
+        # A GGUF file takes transformers 40 s to parse and de-quantise; its float32 copy, kept
+        # after the first load, takes about 2 s.
+        self.copy = converted_copy(self.path) if gguf else None
+        self.loaded_from = "copy" if self.copy is not None and self._load(str(self.copy), {}) else self.path
+        if self.loaded_from != "copy":
+            try:
+                self._load(directory, {"gguf_file": gguf} if gguf else {}, strict=True)
+            except Exception as e:  # transformers raises many kinds; the user needs the path and the cause
+                raise ModelError(f"could not load {self.path}: {e}") from e
+            if self.copy is not None:
+                self._keep_copy()
         if device == "cuda" and not torch.cuda.is_available():
             raise ModelError("device cuda asked for, but torch sees no CUDA device")
         self.device = torch.device(device)
         self.model.to(self.device).eval()
         self.max_pack_tokens = max_pack_tokens
+
+    def _load(self, directory: str, kw: dict, strict: bool = False) -> bool:
+        from transformers import AutoModelForCausalLM, AutoTokenizer
+        if not strict and not (Path(directory) / "config.json").is_file():
+            return False
+        try:
+            self.tokenizer = AutoTokenizer.from_pretrained(directory, **kw)
+            self.model = AutoModelForCausalLM.from_pretrained(directory, dtype=self.torch.float32, **kw)
+        except Exception:
+            if strict:
+                raise
+            return False        # a damaged copy: the GGUF is loaded again and the copy rewritten
+        return True
+
+    def _keep_copy(self) -> None:
+        """Writes the de-quantised model beside the score cache; renamed into place whole, so a
+        second process loading at the same time, or a run killed mid-write, never sees half."""
+        from safetensors.torch import save_model
+        tmp = None
+        try:
+            self.copy.parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=self.copy.name + ".", dir=self.copy.parent))
+            # written by hand: save_pretrained refuses a model loaded from GGUF, though its
+            # weights are plain float32 by now (the quantisation config is only the marker)
+            config = self.model.config.to_dict()
+            config.pop("quantization_config", None)
+            (tmp / "config.json").write_text(json.dumps(config, indent=1))
+            save_model(self.model, str(tmp / "model.safetensors"), metadata={"format": "pt"})   # tied weights once
+            self.tokenizer.save_pretrained(tmp)
+            shutil.rmtree(self.copy, ignore_errors=True)     # a damaged one
+            os.replace(tmp, self.copy)
+        except OSError as e:    # a full or read-only disk costs the next load time, nothing else
+            if not (self.copy / "config.json").is_file():      # (or another process was first)
+                print(f"prompter_llm: could not keep a converted copy at {self.copy}: {e}", file=sys.stderr)
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
 
     # -- tokens ----------------------------------------------------------------------------------
     def _prefix_ids(self, prefix: str) -> List[int]:
