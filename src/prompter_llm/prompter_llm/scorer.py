@@ -89,8 +89,8 @@ class Scorer:
         directory, gguf = resolve(model)
         self.path = str(Path(directory) / gguf) if gguf else directory
         self.name = Path(self.path).stem
-        # A GGUF file takes transformers 40 s to parse and de-quantise; its float32 copy, kept
-        # after the first load, takes about 2 s.
+        # A GGUF file takes transformers 48 s here to parse and de-quantise; its float32 copy,
+        # kept after the first load, 1.4 s.  loaded_from: "copy", or the path that was read.
         self.copy = converted_copy(self.path) if gguf else None
         self.loaded_from = "copy" if self.copy is not None and self._load(str(self.copy), {}) else self.path
         if self.loaded_from != "copy":
