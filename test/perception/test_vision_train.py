@@ -54,7 +54,7 @@ def test_the_shipped_weights_see_depth_and_objects_in_layouts_they_never_saw(fra
     frames = load_frames([str(frames_dir / "valid")])
     from prompter_common.profile import load_profile
     r = evaluate(M.Perceiver(load_profile(frames.profile)), frames, progress=False)
-    # measured on 360 held-out procedural frames (the shipped weights): AbsRel 0.27, AP50 0.62
+    # measured on 360 held-out procedural frames (the shipped weights): AbsRel 0.26, AP50 0.63
     assert r["abs_rel"] < 0.4 and r["ap50"] > 0.2
     assert eval_main(["--data", str(frames_dir / "valid"), "--limit", "2"]) == 0
     assert capsys.readouterr().out.strip().splitlines()[-1].startswith("depth AbsRel ")
