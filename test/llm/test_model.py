@@ -33,7 +33,7 @@ def test_a_damaged_converted_copy_is_passed_over(tmp_path):
     (tmp_path / "config.json").write_text("{not json")
     s = Scorer.__new__(Scorer)
     s.torch = torch
-    assert s._load(str(tmp_path), {}) is False          # the GGUF is loaded and the copy rewritten
+    assert s._load(str(tmp_path), {}) is False     # so the constructor reads the GGUF and writes the copy again
 
 
 def test_packed_scores_equal_one_at_a_time(scorer):
