@@ -22,7 +22,8 @@ def test_learned_vision_brings_the_controller_and_map_settings_it_needs_unless_t
     data = node_parameters(None, parse_sets(["vision=learned"]))
     ctl = data["/controller"]["ros__parameters"]
     assert ctl == {"instance_ids": "per_frame", "reach_margin": 0.5}
-    assert data["/semantic_map"]["ros__parameters"] == {"floor_height": 0.25}
+    assert data["/semantic_map"]["ros__parameters"] == {"floor_height": 0.25, "floor_clearing": 1.0,
+                                                         "obstacle_max_depth": 2.0}
     own = parse_sets(["reach_margin=0.2", "vision=learned"])
     assert own["reach_margin"] == "0.2" and own["instance_ids"] == "per_frame"
     assert "reach_margin" not in parse_sets(["vision=gt"])
@@ -33,7 +34,7 @@ def test_learned_vision_brings_the_controller_and_map_settings_it_needs_unless_t
     ("inflation_radius=-1", "metres >= 0"), ("inflation_radius=wide", "metres >= 0"),
     ("noise_strength=1.5", "from 0 to 1"), ("vision=stereo", "expected one of"),
     ("reach_margin=2", "metres from 0 to 1"), ("instance_ids=sometimes", "expected one of"),
-    ("floor_height=2", "from 0 to 1"),
+    ("floor_height=2", "from 0 to 1"), ("floor_clearing=-1", "ratio >= 0"), ("obstacle_max_depth=0", "0.1 to 20"),
 ])
 def test_bad_switches_are_named(item, why):
     with pytest.raises(SwitchError, match=why):

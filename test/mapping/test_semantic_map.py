@@ -81,6 +81,53 @@ def test_far_and_invalid_depth_is_ignored():
     assert np.hypot(x, y).max() <= 0.3 and not m.obstacles.any()
 
 
+def test_a_phantom_obstacle_is_cleared_where_the_floor_is_seen_again():
+    """The floor read 30% too near lifts it into the obstacle band (estimated depth does this);
+    with floor_clearing the floor seen there in later frames wins, a real box does not go."""
+    rot = optical_rotation(0.0, 45.0)
+    floor = floor_depth(rot)
+    box = floor_depth(rot, height=H - 0.5)          # a box top 0.5 m high fills the lower rows
+    box[:70] = floor[:70]
+    maps = {c: fresh(floor_clearing=c) for c in (0.0, 1.0)}
+    for m in maps.values():
+        m.update(floor * 0.7, None, {}, (0, 0, H), rot, INTR)
+        phantom = m.obstacles.copy()
+        assert phantom.sum() > 50
+        for _ in range(4):   # as many floor points as the phantom's (read nearer, it is denser)
+            m.update(floor, None, {}, (0, 0, H), rot, INTR)
+    seen = fresh()
+    seen.update(floor, None, {}, (0, 0, H), rot, INTR)
+    cleared = phantom & seen.explored          # where the true floor is seen (not nearer than it)
+    assert cleared.sum() > 0.8 * phantom.sum()
+    assert (maps[0.0].obstacles & phantom).sum() == phantom.sum()     # counts only grow: it stays
+    assert not (maps[1.0].obstacles & cleared).any()
+    assert (maps[1.0].obstacles & phantom & ~seen.explored).sum() == (phantom & ~seen.explored).sum()
+    published = maps[1.0].to_occupancy_layers()["obstacles"]
+    assert np.array_equal(published == 100, maps[1.0].obstacles)
+    m = fresh(floor_clearing=1.0)
+    for _ in range(3):
+        m.update(box, None, {}, (0, 0, H), rot, INTR)
+        m.update(floor, None, {}, (0.25, 0, H), rot, INTR)   # the floor beside it, from elsewhere
+    assert m.obstacles.sum() > 50
+
+
+def test_obstacles_come_from_near_points_only_when_asked():
+    rot = optical_rotation(0.0, 0.0)
+    for distance, expect in ((3.0, False), (1.5, True)):
+        m = fresh(obstacle_max_depth=2.0)
+        m.update(wall_frame(distance), None, {}, (0, 0, H), rot, INTR)
+        assert m.obstacles.any() == expect
+        rows, cols = np.nonzero(m.explored)
+        assert np.max(m.cell_to_world(rows, cols)[0]) > distance - 0.1   # seen, whether or not an obstacle
+    assert fresh().obstacle_max_depth == 5.0          # by default the whole depth range counts
+
+
+@pytest.mark.parametrize("kw", [{"floor_clearing": -1.0}, {"obstacle_max_depth": 0.0}])
+def test_bad_map_options_are_refused(kw):
+    with pytest.raises(ValueError, match="floor_clearing|obstacle_max_depth"):
+        fresh(**kw)
+
+
 def test_instance_pixels_land_in_their_class_layer():
     m = fresh()
     rot = optical_rotation(math.pi / 2, 0.0)       # looking along +y

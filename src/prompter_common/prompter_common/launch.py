@@ -35,6 +35,8 @@ SWITCHES = {
     "instance_ids": ("controller", "instance_ids", ("stable", "per_frame")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
     "floor_height": ("semantic_map", "floor_height", None),
+    "floor_clearing": ("semantic_map", "floor_clearing", None),
+    "obstacle_max_depth": ("semantic_map", "obstacle_max_depth", None),
     "profile": ("*", "profile", None),
     "instructions": ("runner", "instructions", ("goal", "goal+steps")),
 }
@@ -44,7 +46,9 @@ SWITCHES = {
 RANGES = {"inflation_radius": (0.0, float("inf"), "metres >= 0"),
           "reach_margin": (0.0, 1.0, "metres from 0 to 1"),
           "noise_strength": (0.0, 1.0, "a number from 0 to 1"),
-          "floor_height": (0.0, 1.0, "metres from 0 to 1")}
+          "floor_height": (0.0, 1.0, "metres from 0 to 1"),
+          "floor_clearing": (0.0, float("inf"), "a ratio >= 0 (0: off)"),
+          "obstacle_max_depth": (0.1, 20.0, "metres from 0.1 to 20")}
 
 
 class SwitchError(ValueError):
@@ -55,8 +59,11 @@ class SwitchError(ValueError):
 # numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.22 on
 # held-out frames), so the robot acts only when the target looks half a metre nearer than
 # reach, and the map counts as floor what lies less than 0.25 m above it (the floor read 3%
-# too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band)
-IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "floor_height": "0.25"}}
+# too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band), lets the floor seen
+# in a cell again clear it, and takes obstacles from points read nearer than 2 m only (without
+# the last two, 70% of the free cells of an episode's map were obstacles)
+IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "floor_height": "0.25",
+                                   "floor_clearing": "1.0", "obstacle_max_depth": "2.0"}}
 
 
 def parse_sets(items: List[str]) -> Dict[str, str]:

@@ -22,6 +22,9 @@ from prompter_sim_bridge.world.world import World
 from .policy import Frame, MapView, Policy, PolicyParams
 
 
+MAP_SWITCHES = ("floor_height", "floor_clearing", "obstacle_max_depth")   # the semantic map's own
+
+
 def frame_of(obs, intrinsics, perceiver=None, stable_ids=None) -> Frame:
     """The policy's frame: the simulator's depth and instances, or with ``perceiver`` (a
     vision.model.Perceiver) what the network makes of the RGB image.  ``stable_ids``: whether
@@ -126,7 +129,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
-                         "explore_unseen, floor_height, profile, language, instructions, "
+                         "explore_unseen, floor_height, floor_clearing, obstacle_max_depth, profile, language, instructions, "
                          "vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
@@ -135,7 +138,7 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "reach_margin", "instance_ids", "floor_height", "profile",
+                                   "reach_margin", "instance_ids", *MAP_SWITCHES, "profile",
                                    "language", "instructions", "vision"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
@@ -171,7 +174,7 @@ def main(argv=None) -> int:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
                       instructions=sets.get("instructions", "goal"), perceiver=perceiver,
                       stable_ids=sets.get("instance_ids", "stable") == "stable",
-                      map_params={"floor_height": float(sets["floor_height"])} if "floor_height" in sets else None)
+                      map_params={k: float(sets[k]) for k in MAP_SWITCHES if k in sets})
             records.append(rec)
             if out:
                 out.write(json.dumps(rec) + "\n")

@@ -2,7 +2,8 @@
 
 The robot looks around once from an episode's start (four quarter turns at the start's
 horizon, then four more two tilt steps lower); the same frames build one map from the
-simulator's depth and one from the network's depth for each floor band given. Obstacles are
+simulator's depth, one from the network's depth for each floor band given, and one as
+``vision=learned`` maps it (its floor band, floor clearing and near obstacles). Obstacles are
 dark, free floor grey; each panel says how much free floor its map holds. The maps are the
 semantic map's own (the mapping core), so a change to the network or to the map's parameters
 shows here first.
@@ -21,15 +22,26 @@ from prompter_mapping.semantic_map import SemanticMap
 LOOK_AROUND = ["RotateLeft"] * 4 + ["LookDown", "LookDown"] + ["RotateLeft"] * 4
 
 
+LEARNED_PANEL = "learned depth, as vision=learned maps it"
+
+
+def learned_map_options() -> Dict[str, float]:
+    """The semantic map's parameters that ``vision=learned`` brings with it."""
+    from prompter_common.launch import IMPLIES
+    from prompter_controller.inprocess import MAP_SWITCHES
+    return {k: float(v) for k, v in IMPLIES[("vision", "learned")].items() if k in MAP_SWITCHES}
+
+
 def look_around_maps(world, scene, perceiver, floor_heights: Sequence[float]):
-    """Maps of one look around, ``simulator depth`` and one per learned-depth floor band, and
-    the robot's (x, y)."""
+    """Maps of one look around, ``simulator depth``, one per learned-depth floor band and
+    one as ``vision=learned`` maps it, and the robot's (x, y)."""
     obs = world.reset(scene)
     start = obs.agent_pose[:2]
     h = world.profile.camera.height
     maps = {"simulator depth": SemanticMap(camera_height=h)}
     for f in floor_heights:
         maps[f"learned depth, floor below {f:g} m"] = SemanticMap(camera_height=h, floor_height=f)
+    maps[LEARNED_PANEL] = SemanticMap(camera_height=h, **learned_map_options())
     for action in LOOK_AROUND + [None]:
         position, q = obs.camera_pose
         rotation = quaternion_to_rotation(q)

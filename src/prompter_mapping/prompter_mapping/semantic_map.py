@@ -2,7 +2,9 @@
 
 Each frame's depth is back-projected through the camera pose into ``map``-frame points and
 binned by height: floor hits only mark the explored area, points in the obstacle band mark
-obstacles, and every labelled instance's points add evidence to its class layer.
+obstacles, and every labelled instance's points add evidence to its class layer.  For depth
+that is estimated, not measured, two options keep phantom obstacles out: floor hits that
+clear a cell (``floor_clearing``) and obstacles from near points only (``obstacle_max_depth``).
 
 Grid: ``layer[row, col]`` with row = y, col = x and cell (0, 0) at ``origin`` (the lower-left
 corner), the OccupancyGrid layout, so a layer is published without transposing.  The map is
@@ -27,15 +29,25 @@ class SemanticMap:
     def __init__(self, resolution: float = 0.05, size_m: float = 24.0, origin: Optional[Tuple[float, float]] = None,
                  grow: bool = True, max_size_m: float = 60.0, camera_height: float = 1.576,
                  floor_height: float = 0.05, obstacle_max_height: Optional[float] = None, max_depth: float = 5.0,
-                 obstacle_min_points: int = 2, class_saturation: int = 10, pixel_stride: int = 1):
+                 obstacle_min_points: int = 2, class_saturation: int = 10, pixel_stride: int = 1,
+                 floor_clearing: float = 0.0, obstacle_max_depth: Optional[float] = None):
         if resolution <= 0 or size_m <= 0 or max_depth <= 0:
             raise ValueError("resolution, size_m and max_depth must be positive")
+        if floor_clearing < 0 or (obstacle_max_depth is not None and obstacle_max_depth <= 0):
+            raise ValueError("floor_clearing must be >= 0 and obstacle_max_depth > 0")
         self.resolution, self.size_m, self.grow, self.max_size_m = resolution, size_m, grow, max_size_m
         self.floor_height = floor_height
         # The robot's body reaches up to its camera: anything lower than that can block it.
         self.obstacle_max_height = camera_height if obstacle_max_height is None else obstacle_max_height
         self.max_depth, self.pixel_stride = max_depth, pixel_stride
         self.obstacle_min_points, self.class_saturation = obstacle_min_points, class_saturation
+        # For estimated depth (both off by default; exact depth needs neither):
+        # - floor_clearing: a cell is an obstacle only while its obstacle points outnumber this
+        #   many times the floor points seen in it (the floor seen there again clears a phantom);
+        # - obstacle_max_depth: obstacles only from points read nearer than this (the error
+        #   grows with distance, and the robot comes near anything it could hit).
+        self.floor_clearing = floor_clearing
+        self.obstacle_max_depth = max_depth if obstacle_max_depth is None else obstacle_max_depth
         self._origin_arg = origin
         self._rays = None  # cached optical-frame rays per (intrinsics, stride)
         self.reset()
@@ -46,7 +58,7 @@ class SemanticMap:
         self.size = int(math.ceil(self.size_m / self.resolution))
         self.origin = None
         self.counts: Dict[str, np.ndarray] = {}     # class -> uint16 point counts
-        self._obstacle_counts = self._explored = self._collisions = None
+        self._obstacle_counts = self._floor_counts = self._explored = self._collisions = None
         self._known = None                         # [row0, row1, col0, col1) of touched cells
         if self._origin_arg is not None:
             self._place(self._origin_arg)
@@ -58,6 +70,7 @@ class SemanticMap:
         self.origin = np.asarray(centre, float)[:2] - (self.size // 2 + 0.5) * self.resolution
         m = self.size
         self._obstacle_counts = np.zeros((m, m), np.uint16)
+        self._floor_counts = np.zeros((m, m), np.uint16)
         self._explored = np.zeros((m, m), bool)
         self._collisions = np.zeros((m, m), bool)
 
@@ -113,12 +126,17 @@ class SemanticMap:
             row, col = self._grow_to(row, col)
         keep = self.inside(row, col)
         if not keep.all():
-            idx, row, col, z = idx[keep], row[keep], col[keep], z[keep]
+            idx, row, col, z, dv = idx[keep], row[keep], col[keep], z[keep], dv[keep]
         if row.size == 0:
             return
         self._explored_add(row, col)
         obstacle = (z >= self.floor_height) & (z <= self.obstacle_max_height)
+        if self.obstacle_max_depth < self.max_depth:
+            obstacle &= dv <= self.obstacle_max_depth
         self._accumulate(self._obstacle_counts, row[obstacle], col[obstacle])
+        if self.floor_clearing > 0:
+            floor = z < self.floor_height
+            self._accumulate(self._floor_counts, row[floor], col[floor])
         if instances is not None and labels:
             self._add_instances(np.asarray(instances)[::s, ::s].ravel()[idx], labels, row, col)
 
@@ -209,8 +227,8 @@ class SemanticMap:
             out = np.zeros((new, new), a.dtype)
             out[pad_lo:pad_lo + self.size, pad_lo:pad_lo + self.size] = a
             return out
-        self._obstacle_counts, self._explored, self._collisions = (
-            widen(self._obstacle_counts), widen(self._explored), widen(self._collisions))
+        self._obstacle_counts, self._floor_counts, self._explored, self._collisions = (
+            widen(self._obstacle_counts), widen(self._floor_counts), widen(self._explored), widen(self._collisions))
         self.counts = {k: widen(v) for k, v in self.counts.items()}
         if self._known is not None:
             self._known = tuple(v + pad_lo for v in self._known)
@@ -240,7 +258,14 @@ class SemanticMap:
     @property
     def obstacles(self) -> np.ndarray:
         self._require()
-        return (self._obstacle_counts >= self.obstacle_min_points) | self._collisions
+        return self._obstacles_in(0, self.size, 0, self.size)
+
+    def _obstacles_in(self, r0, r1, c0, c1) -> np.ndarray:
+        occ = self._obstacle_counts[r0:r1, c0:c1]
+        out = occ >= self.obstacle_min_points
+        if self.floor_clearing > 0:
+            out &= occ > self.floor_clearing * self._floor_counts[r0:r1, c0:c1].astype(np.float32)
+        return out | self._collisions[r0:r1, c0:c1]
 
     @property
     def explored(self) -> np.ndarray:
@@ -288,7 +313,7 @@ class SemanticMap:
         r0, r1, c0, c1 = window if window is not None else (0, self.size, 0, self.size)
         seen = self._explored[r0:r1, c0:c1]
         unknown = np.where(seen, 0, -1).astype(np.int8)
-        obst = (self._obstacle_counts[r0:r1, c0:c1] >= self.obstacle_min_points) | self._collisions[r0:r1, c0:c1]
+        obst = self._obstacles_in(r0, r1, c0, c1)
         out = {"obstacles": np.where(obst, np.int8(100), unknown), "explored": (seen * 100).astype(np.int8)}
         sat = self.class_saturation
         for cls in self.classes():

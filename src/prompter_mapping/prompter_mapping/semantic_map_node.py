@@ -39,6 +39,9 @@ class SemanticMapNode(Node):
         p = lambda name, default, text: declare(self, name, default, text, read_only=True)  # noqa: E731
         self.resolution = p("resolution", 0.05, "Cell size of every map layer, m.")
         max_height = p("obstacle_max_height", -1.0, "Top of the obstacle band, m; < 0 = the profile's camera height.")
+        max_depth = p("max_depth", 5.0, "Depth beyond this is ignored, m.")
+        obstacle_depth = p("obstacle_max_depth", -1.0, "Obstacles only from points read nearer than this, m; "
+                                                      "< 0 = max_depth (vision:=learned sets 2.0).")
         self.core = MapCore(
             resolution=self.resolution,
             size_m=p("size_m", 24.0, "Side of the square map, m, centred on the first camera position."),
@@ -48,7 +51,11 @@ class SemanticMapNode(Node):
             floor_height=p("floor_height", 0.05, "Points lower than this are floor (explored, free), m "
                                                  "(vision:=learned sets 0.25)."),
             obstacle_max_height=None if max_height < 0 else max_height,
-            max_depth=p("max_depth", 5.0, "Depth beyond this is ignored, m."),
+            max_depth=max_depth,
+            obstacle_max_depth=None if obstacle_depth < 0 else obstacle_depth,
+            floor_clearing=p("floor_clearing", 0.0, "A cell stays an obstacle only while its obstacle points "
+                                                    "outnumber this times its floor points; 0 = off "
+                                                    "(vision:=learned sets 1.0)."),
             obstacle_min_points=p("obstacle_min_points", 2, "Points in the band that make a cell an obstacle."),
             class_saturation=p("class_saturation", 10, "Points of a class that make its evidence 100."),
             pixel_stride=p("pixel_stride", 1, "Use every n-th pixel in each direction."))
