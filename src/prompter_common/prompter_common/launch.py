@@ -61,7 +61,7 @@ class SwitchError(ValueError):
 # reach, and the map counts as floor what lies less than 0.25 m above it (the floor read 3%
 # too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band), lets the floor seen
 # in a cell again clear it, and takes obstacles from points read nearer than 2 m only (without
-# the last two, 70% of the free cells of an episode's map were obstacles)
+# the last two, 74% of the free cells of an episode's map were obstacles)
 IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "floor_height": "0.25",
                                    "floor_clearing": "1.0", "obstacle_max_depth": "2.0"}}
 

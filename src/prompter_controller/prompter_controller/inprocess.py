@@ -11,6 +11,7 @@ import time
 from typing import Optional
 
 from prompter_common.camera import quaternion_to_rotation
+from prompter_common.launch import SWITCHES
 from prompter_common.profile import RobotProfile
 from prompter_common.task_templates import Task, expand
 from prompter_mapping.semantic_map import SemanticMap
@@ -22,7 +23,8 @@ from prompter_sim_bridge.world.world import World
 from .policy import Frame, MapView, Policy, PolicyParams
 
 
-MAP_SWITCHES = ("floor_height", "floor_clearing", "obstacle_max_depth")   # the semantic map's own
+# the switches the semantic map node reads (each named as the map core's own argument)
+MAP_SWITCHES = tuple(k for k, (node, _param, _values) in SWITCHES.items() if node == "semantic_map")
 
 
 def frame_of(obs, intrinsics, perceiver=None, stable_ids=None) -> Frame:

@@ -66,7 +66,7 @@ def episode_agreement(world, scene, perceiver, profile, collocation, table: Dict
         for src, m in maps.values():
             m.update(learned if src == "network" else obs.depth, None, {}, position, rotation, world.intrinsics)
 
-    see(world.reset(scene))
+    see(world.reset(scene))     # the first frame: run() resets the world again, to the same state
     run(scene, profile, PolicyParams(), world=world, collocation=collocation,
         trace=lambda _step, _decision, result: see(result.observation))
     return {name: agreement(ref, m, profile.base.radius) for name, (_src, m) in maps.items()}
