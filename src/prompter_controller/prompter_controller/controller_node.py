@@ -54,6 +54,14 @@ class ControllerNode(Node):
             reach_margin=declare(self, "reach_margin", 0.0,
                                  "Act only when the target looks this much nearer than the arm's reach, m "
                                  "(a margin for depth errors; vision:=learned sets 0.5).", read_only=True),
+            triangulate=choice(self, "triangulate", "off", ("on", "off"),
+                               "Place the target where its rays from the frames of a subtask cross, not at one "
+                               "frame's depth (vision:=learned sets on).") == "on",
+            triangulated_margin=declare(self, "triangulated_margin", 0.1,
+                                        "reach_margin once the target is triangulated, m.", read_only=True),
+            pieces_by_place=choice(self, "pieces_by_place", "off", ("on", "off"),
+                                   "Take any pickupable where the robot cut for the sliced piece (a detector "
+                                   "that never saw one names it otherwise; vision:=learned sets on).") == "on",
             explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
                                   "Send the search to the frontier with the collocation mass of the landmarks "
                                   "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",

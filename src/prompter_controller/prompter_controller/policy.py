@@ -30,6 +30,7 @@ from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
 from .instance_memory import InstanceMemory
+from .triangulation import Triangulator, cut_by_edge, mask_ray, miss, rescale
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
@@ -37,6 +38,10 @@ STASH_MARGIN = 0.15        # how far outside a receptacle's seen box a stashed o
 REACH_SLACK = 0.1          # beyond reach by more than this: never worth an interaction, m
 REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness of the depth, m
 MIN_REACH = 0.3            # ... but never closer than this, m
+# a crossing's range over the frame's own depth at the same pixel: on the agent's frames the
+# network reads 0.42-2.27 times the truth (34 valid_seen episodes, 10th-90th percentiles)
+RANGE_RATIO = (0.4, 2.5)
+PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
 GOALS_PER_STEP = 8         # search goals one step may rule out (unapproachable ones) before it turns
 
 
@@ -47,6 +52,9 @@ class PolicyParams:
     reach: str = "corrected"                  # corrected | raw
     interaction_offset: bool = True
     reach_margin: float = 0.0                 # act this much nearer than the arm's reach (learned depth errs), m
+    triangulate: bool = False                 # place the target by its rays over frames, not one frame's depth
+    triangulated_margin: float = 0.1          # reach_margin once the target is triangulated, m
+    pieces_by_place: bool = False             # a sliced piece: any pickupable where the robot cut
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     seed: int = 0
     max_search_goals: int = 12                # then open containers
@@ -136,7 +144,7 @@ class Overlay:
 class Place:
     """Somewhere to go and look for ``target``: map points (N, 3), how near to stand, and why
     (``map``: where the target was seen; ``stash``: where the robot put it; ``inspect``: a
-    receptacle that may hide it).  ``stage``: walk -> arrived -> swept (then: not there)."""
+    receptacle that may hide it; ``cut``: where it sliced the object the pieces come from).  ``stage``: walk -> arrived -> swept (then: not there)."""
     target: str
     points: np.ndarray
     reach: float
@@ -195,16 +203,19 @@ class Policy:
         self.forgotten: Dict[str, Overlay] = {}   # class -> cells where it is known not to be
         self.excluded: Dict[str, Overlay] = {}    # class -> where receptacles refused an object (full)
         self.full = InstanceMemory()              # ... and those receptacles
+        self.miscast = InstanceMemory()           # class -> where its mask was another object's
         self.inspected: Dict[str, Overlay] = {}   # receptacle class -> cells already looked into
         self.goal: Optional[Tuple[float, float]] = None
         self.search_goals = 0
         self.place: Optional[Place] = None     # the map lookup under way
         self.focus: List[Place] = []           # places to look at first (a stash, an opened container)
         self.stash: Optional[Stash] = None
+        self.pieces: Optional[Tuple[str, np.ndarray]] = None   # (sliced class, where the robot cut)
         self.probe: Optional[int] = None       # index of an inserted 'open a container' subtask
         self.stand = None                      # the standing pose being walked to (committed)
         self.stand_planner = ""
         self.retries, self.offset_extra, self.reach_short = 0, 0.0, 0.0
+        self.rays, self.rays_of, self.triangulated = Triangulator(), None, False
         self.placed: List[Stash] = []          # objects already put in the final receptacle
         self.opened = InstanceMemory()         # containers this robot opened and has not closed
         self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
@@ -232,7 +243,7 @@ class Policy:
         self._watch_for_loops(frame, world, cls)
         chosen = self._target_in_view(frame, world, cls, action)
         if chosen is not None:
-            chosen = (*chosen, self._points(frame, chosen[1]))     # (instance, mask, map points)
+            chosen = (*chosen, self._target_points(frame, cls, chosen[1]))     # (instance, mask, map points)
         if chosen is not None and action == "OpenObject" and (cls, chosen[2], self._id(frame, chosen[0])) in self.opened:
             # Open already (this robot opened it): nothing to do, and no failed action to spend.
             if self.k == self.probe:
@@ -281,7 +292,13 @@ class Policy:
                 self.stand = None
             if "cannot be" in message or ("is closed" in message and cls not in V.OPENABLE):
                 # the mask lies mostly on another object (a learned mask spilling over, or the
-                # wrong class; a sink's mask that is a fridge's "is closed"): look elsewhere
+                # wrong class; a sink's mask that is a fridge's "is closed"): look elsewhere, and
+                # after a second such answer from that place never there again
+                key = self._id(frame, decision.instance)
+                if (cls, pts, key) in self.miscast:
+                    self._overlay(self.excluded, cls).add_points(world, pts)
+                    self._overlay(self.forgotten, cls).add_points(world, pts)
+                self.miscast.add(cls, pts, instance=key)
                 self._set_aside(frame, cls, decision.instance, pts)
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
@@ -291,9 +308,11 @@ class Policy:
             if "hit the robot" in message:
                 self.offset_extra += 0.25       # stand further back from the door next time
             if "out of reach" in message:
-                # the target is further than the depth said (learned depth errs): come closer
+                # the target is further than the depth said (learned depth errs), or than its
+                # rays (they crossed at something else): come closer, and triangulate afresh
                 self.reach_short += REACH_SHORTFALL
                 self.stand = None
+                self.rays.reset()
             if self.retries > self.p.interaction_retries:
                 if self.k == self.probe:
                     self._drop_probe()
@@ -321,6 +340,14 @@ class Policy:
                 self.stash = Stash.around(obj, held, pts)
                 self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
             self.held = None
+        if action == "SliceObject" and len(pts) and self.p.pieces_by_place:
+            cut = self.rays.estimate() if self.rays_of == (self.k, cls) else None
+            cut = np.median(pts, axis=0) if cut is None else cut
+            self.pieces = (cls + "Sliced", cut)
+            self.focus.append(Place(cls + "Sliced", pts, self.p.inspect_reach_m, "cut"))
+        if action == "PickupObject" and self.pieces is not None and self.pieces[0] == cls:
+            self.pieces = None     # a piece in hand: a later re-pickup goes by where it was put
+            self.focus = [f for f in self.focus if f.why != "cut"]
         if action == "OpenObject":
             self.opened.add(cls, pts, instance=instance)
         elif action == "CloseObject":
@@ -369,10 +396,23 @@ class Policy:
             if out is not None and len(pts) and _at(out, world, np.median(pts[:, :2], axis=0)):
                 continue
             ids.append(i)
+        if not ids and self.p.pieces_by_place and action == "PickupObject" and self.pieces and self.pieces[0] == cls:
+            ids = self._pieces_in_view(frame)
         chosen = LA.choose_instance(frame.instances, {i: cls for i in ids}, cls)
         if chosen is None or chosen[1].sum() < self.p.min_mask_pixels:
             return None
         return chosen
+
+    def _pieces_in_view(self, frame) -> List[int]:
+        """The instance of any pickupable class whose ray passes nearest where the robot cut, if
+        within PIECE_MISS: a detector that never saw a sliced piece names it after what it
+        resembles (a lettuce, a candle)."""
+        near = {}
+        for i, c in frame.labels.items():
+            ray = mask_ray(frame.instances == i, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+            if c in V.PICKUPABLE and ray is not None and miss(ray, self.pieces[1]) <= PIECE_MISS:
+                near[i] = miss(ray, self.pieces[1])
+        return [min(near, key=near.get)] if near else []     # the nearest, not the bowl beside it
 
     # -- local adjustment: the target is in view -------------------------------------------------
     def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask, pts) -> Optional[Decision]:
@@ -380,7 +420,8 @@ class Policy:
         gap = LA.reach_distance(pts, (x, y))
         dist = gap if self.p.reach == "corrected" else LA.raw_reach_distance(mask, frame.depth)
         near = self._offset(action)
-        reach = max(MIN_REACH, self.profile.arm.reach - self.p.reach_margin - self.reach_short)
+        margin = self.p.triangulated_margin if self.triangulated else self.p.reach_margin
+        reach = max(MIN_REACH, self.profile.arm.reach - margin - self.reach_short)
         again = (_pose_key(frame), action) in self.failed_at   # the same call from here would fail the same way
         if dist <= reach and gap >= near and not again:
             return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
@@ -632,6 +673,28 @@ class Policy:
 
     def _points(self, frame, mask) -> np.ndarray:
         return LA.target_points(mask, frame.depth, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+
+    def _target_points(self, frame, cls, mask) -> np.ndarray:
+        """The target's map points: one frame's depth, or with ``triangulate`` moved along their
+        rays to where the target's rays over the frames of this subtask cross."""
+        pts = self._points(frame, mask)
+        self.triangulated = False
+        if not self.p.triangulate or not len(pts):
+            return pts
+        if self.rays_of != (self.k, cls):          # a new target: its own rays
+            self.rays.reset()
+            self.rays_of = (self.k, cls)
+        ray = mask_ray(mask, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+        if not cut_by_edge(mask):
+            self.rays.add(ray)
+        p = self.rays.estimate()
+        if p is None or miss(ray, p) > 2 * self.rays.max_miss:   # none yet, or not this instance's
+            return pts
+        z = float(np.median(frame.depth[mask]))
+        if not RANGE_RATIO[0] <= float((p - ray.origin) @ ray.direction) / max(z * ray.per_depth, 1e-3) <= RANGE_RATIO[1]:
+            return pts          # farther from the frame's own depth than the network ever errs: a false crossing
+        self.triangulated = True
+        return rescale(pts, ray, z, p)
 
     def _offset(self, action) -> float:
         if not self.p.interaction_offset or action not in self.profile.interaction.deforming_actions:

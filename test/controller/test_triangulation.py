@@ -1,0 +1,129 @@
+"""Target triangulation: the target's rays from several camera poses place it where one frame's
+depth does not, and a ray of something else does not corrupt the crossing."""
+import numpy as np
+import pytest
+
+from prompter_common.camera import Intrinsics, optical_rotation
+from prompter_controller.policy import Frame, MapView, Policy, PolicyParams
+from prompter_controller.triangulation import Triangulator, crossing, cut_by_edge, mask_ray, rescale
+
+INTR = Intrinsics.from_hfov(300, 300, 60)
+CAM_H = 1.576
+
+
+def blob(point, cam, rotation, jitter=(0, 0), half=3):
+    """The mask a small object at ``point`` makes in a camera at ``cam`` (a square of pixels)."""
+    pc = rotation.T @ (np.asarray(point) - cam)
+    u = int(round(INTR.fx * pc[0] / pc[2] + INTR.cx + jitter[0]))
+    v = int(round(INTR.fy * pc[1] / pc[2] + INTR.cy + jitter[1]))
+    m = np.zeros((INTR.height, INTR.width), bool)
+    m[v - half:v + half + 1, u - half:u + half + 1] = True
+    return m
+
+
+def test_rays_from_an_approach_cross_at_the_object():
+    obj, rng, t = np.array([2.0, 0.3, 0.9]), np.random.default_rng(0), Triangulator()
+    rot = optical_rotation(0.0, 30)
+    estimates = []
+    for x in (0.0, 0.25, 0.5, 0.75):            # MoveAhead towards it, one pixel of jitter
+        cam = np.array([x, 0.0, CAM_H])
+        t.add(mask_ray(blob(obj, cam, rot, rng.normal(0, 1, 2)), INTR, cam, rot))
+        estimates.append(t.estimate())
+    assert estimates[0] is None                 # one ray says nothing of range
+    assert np.linalg.norm(estimates[-1] - obj) < 0.1
+
+
+def test_rays_from_one_place_are_too_flat_to_trust():
+    t, obj = Triangulator(), np.array([2.0, 0.0, 0.9])
+    cam = np.array([0.0, 0.0, CAM_H])
+    for horizon in (0, 15, 30):                 # tilting in place: the same line each time
+        rot = optical_rotation(0.0, horizon)
+        t.add(mask_ray(blob(obj, cam, rot), INTR, cam, rot))
+    assert t.estimate() is None and len(t.rays) == 1
+
+
+def test_a_ray_to_another_object_drops_the_old_rays():
+    t, rot = Triangulator(), optical_rotation(0.0, 30)
+    first, other = np.array([2.0, 0.3, 0.9]), np.array([2.0, -0.6, 0.9])
+    for x in (0.0, 0.25, 0.5):
+        cam = np.array([x, 0.0, CAM_H])
+        t.add(mask_ray(blob(first, cam, rot), INTR, cam, rot))
+    cam = np.array([0.75, 0.0, CAM_H])
+    t.add(mask_ray(blob(other, cam, rot), INTR, cam, rot))   # the view now shows the other one
+    assert min(r.origin[0] for r in t.rays) >= 0.5      # the first two rays are dropped
+    assert t.estimate() is None                          # and what is left does not cross ahead
+
+
+def test_rescale_moves_the_points_along_their_rays_to_the_crossing():
+    cam, rot = np.array([0.0, 0.0, CAM_H]), optical_rotation(0.0, 30)
+    obj = np.array([1.0, 0.0, 0.9])
+    ray = mask_ray(blob(obj, cam, rot), INTR, cam, rot)
+    z_true = (rot.T @ (obj - cam))[2]
+    far = cam + 1.7 * (obj - cam)                 # the frame read it 1.7 times too far
+    moved = rescale(far[None], ray, 1.7 * z_true, obj)
+    assert np.allclose(moved[0], obj, atol=0.02)
+
+
+def test_crossing_of_two_perpendicular_rays_and_the_image_edge():
+    from prompter_controller.triangulation import Ray
+    rays = [Ray(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
+            Ray(np.array([1.0, -1.0, 1.0]), np.array([0.0, 1.0, 0.0]))]
+    assert np.allclose(crossing(rays), [1.0, 0.0, 1.0])
+    m = np.zeros((10, 10), bool)
+    m[4:6, 4:6] = True
+    assert not cut_by_edge(m)
+    m[4:6, 8:] = True
+    assert cut_by_edge(m)
+    assert mask_ray(np.zeros((10, 10), bool), INTR, np.zeros(3), np.eye(3)) is None
+
+
+@pytest.mark.parametrize("triangulate", [False, True])
+def test_a_near_target_read_too_far_is_picked_up_once_triangulated(triangulate):
+    """An apple 1.1 m ahead whose depth reads 1.7 times too far (as the network's does up close):
+    one frame's depth keeps it out of reach after two steps towards it; its rays place it."""
+    from prompter_common.profile import load_profile
+    prof = load_profile("alfred_agent")
+    policy = Policy(prof, PolicyParams(search="uniform", reach_margin=0.5, triangulate=triangulate))
+    policy.reset([("Apple", "PickupObject")])
+    world = MapView(np.zeros((80, 80), bool), np.ones((80, 80), bool), {}, 0.05, (-1.0, -2.0))
+    apple, rot = np.array([1.6, 0.2, 0.9]), optical_rotation(0.0, 30)
+    actions = []
+    for x in (0.0, 0.25, 0.5):
+        cam = np.array([x, 0.0, CAM_H])
+        mask = blob(apple, cam, rot, half=4)
+        depth = np.full(mask.shape, 1.7 * (rot.T @ (apple - cam))[2], np.float32)
+        inst = mask.astype(np.int32) * 3
+        frame = Frame(depth, inst, {3: "Apple"}, cam, rot, INTR, (x, 0.0, 0.0), 30.0, stable_ids=False)
+        policy.pending = []
+        actions.append(policy.decide(frame, world).action)
+    assert (actions[-1] == "PickupObject") == triangulate
+
+
+@pytest.mark.parametrize("pieces_by_place", [False, True])
+def test_a_piece_named_after_something_else_is_picked_up_where_the_robot_cut(pieces_by_place):
+    """The network has never seen a sliced apple and calls its pieces a lettuce: with
+    ``pieces_by_place`` whatever pickupable lies where the robot cut is the piece."""
+    from prompter_common.profile import load_profile
+    prof = load_profile("alfred_agent")
+    policy = Policy(prof, PolicyParams(search="uniform", pieces_by_place=pieces_by_place))
+    policy.reset([("Apple", "SliceObject"), ("AppleSliced", "PickupObject")])
+    world = MapView(np.zeros((80, 80), bool), np.ones((80, 80), bool), {}, 0.05, (-1.0, -2.0))
+    apple, cam, rot = np.array([0.9, 0.1, 0.9]), np.array([0.0, 0.0, CAM_H]), optical_rotation(0.0, 30)
+
+    def frame_with(label, point):
+        mask = blob(point, cam, rot, half=5)
+        depth = np.full(mask.shape, (rot.T @ (point - cam))[2], np.float32)
+        return Frame(depth, mask.astype(np.int32) * 4, {4: label}, cam, rot, INTR, (0.0, 0.0, 0.0), 30.0,
+                     stable_ids=False)
+
+    policy.pending = []
+    first = frame_with("Apple", apple)
+    d = policy.decide(first, world)
+    assert d.action == "SliceObject"
+    policy.feedback(d, True, "sliced Apple", first, world)
+    policy.pending = []
+    d = policy.decide(frame_with("Lettuce", apple + [0.0, 0.03, 0.0]), world)
+    assert (d.action == "PickupObject") == pieces_by_place
+    policy.pending = []                     # a lettuce elsewhere is not a piece
+    elsewhere = policy.decide(frame_with("Lettuce", apple + [0.0, 0.5, 0.0]), world)
+    assert elsewhere is None or elsewhere.action != "PickupObject"
