@@ -5,7 +5,7 @@ import pytest
 
 from prompter_common.camera import Intrinsics, optical_rotation
 from prompter_controller.policy import Frame, MapView, Policy, PolicyParams
-from prompter_controller.triangulation import Triangulator, crossing, cut_by_edge, mask_ray, rescale
+from prompter_controller.triangulation import Triangulator, crossing, cut_by_edge, mask_ray, range_scale, rescale
 
 INTR = Intrinsics.from_hfov(300, 300, 60)
 CAM_H = 1.576
@@ -60,7 +60,9 @@ def test_rescale_moves_the_points_along_their_rays_to_the_crossing():
     ray = mask_ray(blob(obj, cam, rot), INTR, cam, rot)
     z_true = (rot.T @ (obj - cam))[2]
     far = cam + 1.7 * (obj - cam)                 # the frame read it 1.7 times too far
-    moved = rescale(far[None], ray, 1.7 * z_true, obj)
+    scale = range_scale(ray, 1.7 * z_true, obj)
+    assert scale == pytest.approx(1 / 1.7, rel=0.02)
+    moved = rescale(far[None], scale, cam)
     assert np.allclose(moved[0], obj, atol=0.02)
 
 

@@ -30,7 +30,7 @@ from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
 from .instance_memory import InstanceMemory
-from .triangulation import Triangulator, cut_by_edge, mask_ray, miss, rescale
+from .triangulation import Triangulator, cut_by_edge, mask_ray, miss, range_scale, rescale
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
@@ -690,11 +690,11 @@ class Policy:
         p = self.rays.estimate()
         if p is None or miss(ray, p) > 2 * self.rays.max_miss:   # none yet, or not this instance's
             return pts
-        z = float(np.median(frame.depth[mask]))
-        if not RANGE_RATIO[0] <= float((p - ray.origin) @ ray.direction) / max(z * ray.per_depth, 1e-3) <= RANGE_RATIO[1]:
-            return pts          # farther from the frame's own depth than the network ever errs: a false crossing
+        scale = range_scale(ray, float(np.median(frame.depth[mask])), p)
+        if not RANGE_RATIO[0] <= scale <= RANGE_RATIO[1]:
+            return pts          # farther from the frame's own depth than the network errs: a false crossing
         self.triangulated = True
-        return rescale(pts, ray, z, p)
+        return rescale(pts, scale, ray.origin)
 
     def _offset(self, action) -> float:
         if not self.p.interaction_offset or action not in self.profile.interaction.deforming_actions:

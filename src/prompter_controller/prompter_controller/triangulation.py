@@ -106,8 +106,11 @@ class Triangulator:
         return p
 
 
-def rescale(points: np.ndarray, ray: Ray, z_depth: float, target: np.ndarray) -> np.ndarray:
-    """``points`` (N, 3) moved along their rays from the camera so that the frame's own point on
-    ``ray`` (at ``z_depth``) lands at ``target``'s range along it."""
-    scale = float((target - ray.origin) @ ray.direction) / max(z_depth * ray.per_depth, 1e-3)
-    return ray.origin + scale * (points - ray.origin)
+def range_scale(ray: Ray, z_depth: float, target: np.ndarray) -> float:
+    """``target``'s range along ``ray`` over the frame's own range there (``z_depth`` at that pixel)."""
+    return float((target - ray.origin) @ ray.direction) / max(z_depth * ray.per_depth, 1e-3)
+
+
+def rescale(points: np.ndarray, scale: float, origin: np.ndarray) -> np.ndarray:
+    """``points`` (N, 3) moved along their rays from the camera at ``origin`` by ``scale``."""
+    return origin + scale * (points - origin)
