@@ -39,7 +39,8 @@ REACH_SLACK = 0.1          # beyond reach by more than this: never worth an inte
 REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness of the depth, m
 MIN_REACH = 0.3            # ... but never closer than this, m
 # a crossing's range over the frame's own depth at the same pixel: on the agent's frames the
-# network reads 0.42-2.27 times the truth (34 valid_seen episodes, 10th-90th percentiles)
+# network's depth over the truth has 10th percentiles down to 0.42 and 90th up to 2.27 over the
+# distance bands (34 valid_seen episodes)
 RANGE_RATIO = (0.4, 2.5)
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
 GOALS_PER_STEP = 8         # search goals one step may rule out (unapproachable ones) before it turns
