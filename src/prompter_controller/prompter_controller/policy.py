@@ -145,7 +145,8 @@ class Overlay:
 class Place:
     """Somewhere to go and look for ``target``: map points (N, 3), how near to stand, and why
     (``map``: where the target was seen; ``stash``: where the robot put it; ``inspect``: a
-    receptacle that may hide it; ``cut``: where it sliced the object the pieces come from).  ``stage``: walk -> arrived -> swept (then: not there)."""
+    receptacle that may hide it; ``cut``: where it sliced the object the pieces come from).
+    ``stage``: walk -> arrived -> swept (then: not there)."""
     target: str
     points: np.ndarray
     reach: float
@@ -287,8 +288,7 @@ class Policy:
             cls = self.subtask[0]
             self.failed_at.add((_pose_key(frame), decision.action))
             if "no room" in message:   # this receptacle is full: another of its class may not be
-                self._overlay(self.excluded, cls).add_points(world, pts)
-                self._overlay(self.forgotten, cls).add_points(world, pts)
+                self._rule_out(world, cls, pts)
                 self.full.add(cls, pts, instance=self._id(frame, decision.instance))
                 self.stand = None
             if "cannot be" in message or ("is closed" in message and cls not in V.OPENABLE):
@@ -297,8 +297,7 @@ class Policy:
                 # after a second such answer from that place never there again
                 key = self._id(frame, decision.instance)
                 if (cls, pts, key) in self.miscast:
-                    self._overlay(self.excluded, cls).add_points(world, pts)
-                    self._overlay(self.forgotten, cls).add_points(world, pts)
+                    self._rule_out(world, cls, pts)
                 self.miscast.add(cls, pts, instance=key)
                 self._set_aside(frame, cls, decision.instance, pts)
             self.retries += 1
@@ -397,7 +396,7 @@ class Policy:
             if out is not None and len(pts) and _at(out, world, np.median(pts[:, :2], axis=0)):
                 continue
             ids.append(i)
-        if not ids and self.p.pieces_by_place and action == "PickupObject" and self.pieces and self.pieces[0] == cls:
+        if not ids and action == "PickupObject" and self.pieces and self.pieces[0] == cls:   # set with pieces_by_place
             ids = self._pieces_in_view(frame)
         chosen = LA.choose_instance(frame.instances, {i: cls for i in ids}, cls)
         if chosen is None or chosen[1].sum() < self.p.min_mask_pixels:
@@ -411,9 +410,10 @@ class Policy:
         near = {}
         for i, c in frame.labels.items():
             ray = mask_ray(frame.instances == i, frame.intrinsics, frame.camera_position, frame.camera_rotation)
-            if c in V.PICKUPABLE and ray is not None and miss(ray, self.pieces[1]) <= PIECE_MISS:
+            if c in V.PICKUPABLE and ray is not None:
                 near[i] = miss(ray, self.pieces[1])
-        return [min(near, key=near.get)] if near else []     # the nearest, not the bowl beside it
+        best = min(near, key=near.get, default=None)        # the nearest, not the bowl beside it
+        return [best] if best is not None and near[best] <= PIECE_MISS else []
 
     # -- local adjustment: the target is in view -------------------------------------------------
     def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask, pts) -> Optional[Decision]:
@@ -661,6 +661,11 @@ class Policy:
     def _move(self, step, planner, plan, message) -> Decision:
         path = [tuple(p) for p in plan.path_xy()]
         return Decision(step, planner=planner, goal=path[-1] if path else None, path=path, message=message)
+
+    def _rule_out(self, world, cls, pts) -> None:
+        """Never act on ``cls`` where ``pts`` lie again, nor look for it there."""
+        self._overlay(self.excluded, cls).add_points(world, pts)
+        self._overlay(self.forgotten, cls).add_points(world, pts)
 
     def _set_aside(self, frame, cls, instance, pts) -> None:
         """Leave this instance alone for a while (``ignore_steps``) and explore instead."""
