@@ -64,3 +64,28 @@ def test_train_and_valid_procedural_scenes_never_share_a_layout():
     train, valid = set(scene_ids("procedural", "train", 500, "")), set(scene_ids("procedural", "valid", 50, ""))
     assert not train & valid
     assert CLASS_INDEX[V.OBJECTS[0]] == 1
+
+
+def test_sliced_scenes_hold_pieces_in_place_of_whole_sliceables():
+    # The robot must pick up pieces after slicing; a network never shown one names it after
+    # what it resembles.  --sliced P cuts each sliceable with chance P; P = 0 renders as before.
+    from prompter_sim_bridge.vision_dataset import _vary
+    from prompter_sim_bridge.world.world import World
+    src = ProceduralSource()
+    scene = next(s for s in (src.load(f"procedural/Kitchen/{k}") for k in range(10))
+                 if any(o.cls in V.SLICEABLE for o in s.objects))
+    whole = [o for o in scene.objects if o.cls in V.SLICEABLE and o.cls != "Egg"]   # an egg only cracks
+    cut = _vary(scene, np.random.default_rng(0), sliced=1.0)
+    assert not [o for o in cut.objects if o.cls in V.SLICEABLE and o.cls != "Egg" and not o.sliced]
+    pieces = [o for o in cut.objects if o.sliced]
+    assert {p.id.split("|")[0] for p in pieces} == {w.id for w in whole}       # each left its pieces
+    assert {p.cls for p in pieces} == {w.cls + "Sliced" for w in whole}
+    assert all(min(abs(p.x - w.x) + abs(p.y - w.y) for w in whole) < 0.3 for p in pieces)
+    same = _vary(scene, np.random.default_rng(0), sliced=0.0)
+    assert [(o.id, o.cls) for o in same.objects] == [(o.id, o.cls) for o in scene.objects]
+    world = World(load_profile("alfred_agent"))
+    try:
+        world.reset(cut)                        # the pieces build like any object
+        assert {world.scene.object(p.id).cls for p in pieces} == {p.cls for p in pieces}
+    finally:
+        world.close()

@@ -6,7 +6,9 @@ Each frame is an RGB image with the metric depth, the instance ids and each pixe
 frames are taken from a random free pose in a random room ("roam"), half from a pose facing
 an object or receptacle at interaction distance ("near"): what the agent sees while it
 searches, and what it sees when it acts. Openable receptacles are opened and lamps switched
-on at random, so the model also learns open fridges and lit lamps.
+on at random, so the model also learns open fridges and lit lamps; with ``--sliced P`` each
+sliceable object is cut into its pieces with chance P (and every other near frame of a scene
+with pieces faces one), so it learns the pieces a robot must pick up after slicing.
 
 Written shard by shard (``frames-00000.npz``, ``index.jsonl``) as it goes: an interrupted run
 keeps every finished shard, and ``--resume`` goes on after the last one.
@@ -31,6 +33,7 @@ from prompter_common.profile import ProfileError, load_profile
 
 from .episodes import EpisodeError, ProceduralSource, make_source
 from .world import procedural
+from .world.rules import pieces_of
 from .world.scene import Scene
 from .world.world import World
 
@@ -73,7 +76,7 @@ def scene_ids(source: str, split: str, count: int, alfred_root: str) -> List[str
     return sorted(trajectories, key=lambda eid: int(eid.split("/")[0].rsplit("-", 1)[1]))
 
 
-def _vary(scene: Scene, rng: np.random.Generator) -> Scene:
+def _vary(scene: Scene, rng: np.random.Generator, sliced: float = 0.0) -> Scene:
     scene = copy.deepcopy(scene)
     for r in scene.receptacles:
         if r.cls in V.OPENABLE and rng.random() < 0.35:
@@ -83,6 +86,13 @@ def _vary(scene: Scene, rng: np.random.Generator) -> Scene:
     for o in scene.objects:
         if o.cls in V.LIGHT_SOURCES and rng.random() < 0.5:
             o.is_on = True
+    if sliced:   # drawn after the rest, so that sliced=0 renders what it always did
+        for o in [o for o in scene.objects if o.cls in V.SLICEABLE and not o.sliced]:
+            pieces = pieces_of(o)
+            # an egg "slices" into EggCracked, which no task asks for and the map does not know
+            if pieces[0].cls in CLASS_INDEX and rng.random() < sliced:
+                scene.objects.remove(o)
+                scene.objects.extend(pieces)
     return scene
 
 
@@ -101,17 +111,20 @@ def _horizons(profile) -> np.ndarray:
     return np.arange(c.horizon_min_deg, c.horizon_max_deg + 1e-6, c.horizon_step_deg)
 
 
-def frames(world: World, scene: Scene, n: int, rng: np.random.Generator) -> Iterator[dict]:
+def frames(world: World, scene: Scene, n: int, rng: np.random.Generator, sliced: float = 0.0) -> Iterator[dict]:
     """``n`` frames of one scene, alternating roam and near poses."""
-    world.reset(_vary(scene, rng))
+    scene = _vary(scene, rng, sliced)
+    world.reset(scene)
     rooms = [r for r in scene.rooms if len(r.polygon) >= 3]
     things = [(o.x, o.y, o.z) for o in scene.objects] + [(r.x, r.y, r.z + 0.5) for r in scene.receptacles]
+    pieces = [(o.x, o.y, o.z) for o in scene.objects if o.sliced]   # few among the things: every other near frame
     horizons, cam_h = _horizons(world.profile), world.profile.camera.height
     for k in range(n):
         near = k % 2 == 1 and things
+        aim = pieces if pieces and k % 4 == 3 else things
         for _ in range(TRIES):
             if near:
-                tx, ty, tz = things[rng.integers(len(things))]
+                tx, ty, tz = aim[rng.integers(len(aim))]
                 d, a = rng.uniform(*NEAR_M), rng.uniform(0, 2 * math.pi)
                 x, y = tx + d * math.cos(a), ty + d * math.sin(a)
                 if not any(Polygon(r.polygon).contains_point((x, y)) for r in rooms) or world.collision_at(x, y):
@@ -145,7 +158,7 @@ def _write(out: Path, shard: int, batch: List[dict]) -> None:
 
 
 def build(out: Path, scenes: List[str], source, profile, per_scene: int, seed: int, resume: bool = False,
-          progress: bool = True, meta: Optional[dict] = None) -> int:
+          progress: bool = True, meta: Optional[dict] = None, sliced: float = 0.0) -> int:
     """Render ``per_scene`` frames of each scene into ``out`` (with ``meta`` as its meta.json);
     returns the number of frames."""
     out.mkdir(parents=True, exist_ok=True)
@@ -178,7 +191,7 @@ def build(out: Path, scenes: List[str], source, profile, per_scene: int, seed: i
             except EpisodeError as e:
                 print(f"skipped {scenes[si]}: {e}", file=sys.stderr)
                 continue
-            for f in frames(world, scene, per_scene, rng):
+            for f in frames(world, scene, per_scene, rng, sliced):
                 o = f["obs"]
                 batch.append({"rgb": o.rgb, "depth": o.depth, "instances": o.instances,
                               "classes": class_image(o.instances, o.labels),
@@ -207,11 +220,15 @@ def main(argv=None) -> int:
     parser.add_argument("--frames-per-scene", type=int, default=8)
     parser.add_argument("--profile", default="alfred_agent")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sliced", type=float, default=0.0,
+                        help="chance that each sliceable object is cut into its pieces (0-1; default 0)")
     parser.add_argument("--out", required=True, help="a folder for the shards")
     parser.add_argument("--resume", action="store_true", help="go on after the last finished shard")
     args = parser.parse_args(argv)
     if args.scenes == "alfred" and args.split not in ("train", "valid_seen", "valid_unseen"):
         parser.error(f"alfred splits are train, valid_seen, valid_unseen, not {args.split!r}")
+    if not 0.0 <= args.sliced <= 1.0:
+        parser.error(f"--sliced is a chance between 0 and 1, not {args.sliced}")
     if args.scenes == "procedural" and not args.count:
         parser.error("procedural scenes need --count")
     try:
@@ -219,9 +236,10 @@ def main(argv=None) -> int:
         scenes = scene_ids(args.scenes, args.split, args.count, args.alfred_root)
         source = ProceduralSource() if args.scenes == "procedural" else make_source("alfred", args.alfred_root)
         meta = {"classes": ["nothing"] + list(V.OBJECTS), "profile": profile.name, "scenes": args.scenes,
-                "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed,
+                "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed, "sliced": args.sliced,
                 "width": profile.camera.width, "height": profile.camera.height_px}
-        n = build(Path(args.out), scenes, source, profile, args.frames_per_scene, args.seed, args.resume, meta=meta)
+        n = build(Path(args.out), scenes, source, profile, args.frames_per_scene, args.seed, args.resume, meta=meta,
+                  sliced=args.sliced)
     except (EpisodeError, ProfileError, FileExistsError) as e:
         print(f"prompter-vision-dataset: {e}", file=sys.stderr)
         return 2

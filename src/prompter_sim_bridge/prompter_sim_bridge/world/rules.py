@@ -192,19 +192,26 @@ def slice_(world, sid, cls):
     o = world.scene.object(sid)
     if o is None or cls not in V.SLICEABLE or o.sliced:
         return False, f"SliceObject: {cls} cannot be sliced"
-    piece_cls, n = builder.object_spec(cls).get("slices", [cls + "Sliced", 1])
-    thick = builder.object_spec(piece_cls)["size"][0]
     world.scene.objects.remove(o)
     world.built.remove_object(sid)
-    z = o.z - builder.object_half_height(cls) + builder.object_half_height(piece_cls)
-    for k in range(n):
-        off = (k - (n - 1) / 2) * thick * 1.2  # pieces in a row along the object's x axis
-        piece = SceneObject(id=f"{sid}|{piece_cls}_{k}", cls=piece_cls, x=o.x + math.cos(o.yaw) * off,
-                            y=o.y + math.sin(o.yaw) * off, z=z, yaw=o.yaw, parent=o.parent, sliced=True,
-                            hot=o.hot, cold=o.cold, clean=o.clean, dirty=o.dirty)
+    for piece in pieces_of(o):
         world.scene.objects.append(piece)
         world.built.add_object(piece)
     return True, f"sliced {cls}"
+
+
+def pieces_of(o: SceneObject) -> List[SceneObject]:
+    """What slicing ``o`` leaves where it lay: its spec's pieces in a row along its x axis."""
+    piece_cls, n = builder.object_spec(o.cls).get("slices", [o.cls + "Sliced", 1])
+    thick = builder.object_spec(piece_cls)["size"][0]
+    z = o.z - builder.object_half_height(o.cls) + builder.object_half_height(piece_cls)
+    out = []
+    for k in range(n):
+        off = (k - (n - 1) / 2) * thick * 1.2
+        out.append(SceneObject(id=f"{o.id}|{piece_cls}_{k}", cls=piece_cls, x=o.x + math.cos(o.yaw) * off,
+                               y=o.y + math.sin(o.yaw) * off, z=z, yaw=o.yaw, parent=o.parent, sliced=True,
+                               hot=o.hot, cold=o.cold, clean=o.clean, dirty=o.dirty))
+    return out
 
 
 HANDLERS = {
