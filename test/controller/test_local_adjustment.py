@@ -7,7 +7,8 @@ import pytest
 from prompter_common.camera import Intrinsics, optical_rotation
 from prompter_common.profile import load_profile
 from prompter_controller.grid import GridFrame
-from prompter_controller.local_adjustment import (centre_horizon, choose_instance, horizon_actions, is_reachable,
+from prompter_controller.local_adjustment import (centre_horizon, choose_instance, facing_pose, horizon_actions,
+                                                  is_reachable,
                                                   raw_reach_distance, reach_distance, standing_pose, target_points,
                                                   turn_actions)
 
@@ -79,6 +80,17 @@ def test_standing_pose_keeps_the_deform_offset(offset):
     # a non-deforming action does not stand back
     near = standing_pose(pts, trav, frame, pose, 0.0, PROFILE, "PickupObject")
     assert (near.x, near.y) == pytest.approx(pose[:2])
+
+
+def test_a_walk_towards_a_target_ends_facing_it():
+    from prompter_controller.navigation import plan_path
+    frame = GridFrame(0.05, (0.0, 0.0))
+    plan = plan_path(np.ones((100, 100), bool), frame.cell(1.0, 1.0), frame.cell(1.0, 3.0), frame)
+    # walking north (+y), the target east of where the walk ends
+    sp = facing_pose(plan, (3.0, 3.0, 0.9), (1.0, 1.0, math.pi / 2), 0.0, PROFILE)
+    assert sp.cell == plan.path[-1] and (sp.x, sp.y) == pytest.approx(frame.xy(*plan.path[-1]))
+    assert math.cos(sp.yaw) == pytest.approx(1.0)                              # a quarter turn right
+    assert sp.horizon_deg > 0 and sp.distance == pytest.approx(2.0, abs=0.05)   # looking down at 0.9 m
 
 
 def test_raw_mode_stands_closer_for_a_low_target():

@@ -119,6 +119,21 @@ def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
     assert second.action != "OpenObject" and second.planner == "local_adjustment"
 
 
+def test_a_walk_towards_a_target_goes_on_when_the_target_leaves_view():
+    # No pose within reach is known (a margin for depth errors leaves too narrow a band), so the
+    # robot walks towards the target; the walk's first turn may lose the target from view.  It
+    # used to hand over to map lookup there, which turned straight back: a microwave and a
+    # butter knife of valid_seen were circled like that until the loop watcher gave up on them.
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject")], 2.5, cols=(200, 300))
+    policy.p = PolicyParams(search="uniform", reach_margin=1.2)
+    world = view((-4.0, -4.0), shape=(160, 160))
+    first = policy.decide(frame, world)
+    assert first.planner == "local_adjustment" and first.message.startswith("closer to the Cabinet")
+    frame.instances, frame.labels = np.zeros_like(frame.instances), {}     # out of view
+    second = policy.decide(frame, world)
+    assert second.planner == "local_adjustment" and second.goal == first.goal
+
+
 def test_a_closed_door_under_a_mask_meant_for_what_cannot_close_sets_that_instance_aside():
     # A learned mask for a counter top that spills onto the cabinet below: "Cabinet is closed"
     # says the mask lies on another object, not that the counter top must be opened first.

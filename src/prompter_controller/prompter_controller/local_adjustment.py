@@ -176,8 +176,24 @@ def standing_pose(points: np.ndarray, traversable: np.ndarray, frame: GridFrame,
     end = plan.path[-1]
     k = int(np.flatnonzero(good & (cells[:, 0] == end[0]) & (cells[:, 1] == end[1]))[0])
     x, y = (float(v) for v in cand[k])
-    yaw = pose[2] + rot * round((bearing[k] % (2 * math.pi)) / rot)
-    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    yaw = _heading(pose[2], bearing[k], rot)
     horizon = centre_horizon(cam_h, (x, y), centre, profile.camera, horizon_deg)
     return StandingPose(end, x, y, yaw, horizon, float(nearest[k]), plan)
+
+
+def facing_pose(plan: Plan, target_xyz, pose, horizon_deg: float, profile) -> StandingPose:
+    """The end of ``plan`` as a standing pose turned towards ``target_xyz``: a walk towards a
+    target to commit to, where no pose within reach is known."""
+    end = plan.path[-1]
+    x, y = plan.frame.xy(*end)
+    bearing = math.atan2(target_xyz[1] - y, target_xyz[0] - x) - pose[2]
+    yaw = _heading(pose[2], bearing, math.radians(profile.base.rotation_deg))
+    horizon = centre_horizon(profile.camera.height, (x, y), target_xyz, profile.camera, horizon_deg)
+    return StandingPose(end, x, y, yaw, horizon, math.hypot(target_xyz[0] - x, target_xyz[1] - y), plan)
+
+
+def _heading(yaw: float, bearing: float, rot: float) -> float:
+    """The robot's heading (its yaw plus whole rotations) nearest ``bearing`` off its yaw."""
+    out = yaw + rot * round((bearing % (2 * math.pi)) / rot)
+    return math.atan2(math.sin(out), math.cos(out))
 

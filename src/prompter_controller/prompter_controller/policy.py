@@ -444,11 +444,14 @@ class Policy:
             if d is not None:
                 return d
         if dist > reach:  # no pose known: walk towards the target's nearest point
-            nearest = pts[np.argmin(np.hypot(pts[:, 0] - x, pts[:, 1] - y)), :2]
-            plan = NAV.plan_path(traversable, world.grid.cell(x, y), world.grid.cell(*nearest), world.grid,
+            nearest = pts[np.argmin(np.hypot(pts[:, 0] - x, pts[:, 1] - y))]
+            plan = NAV.plan_path(traversable, world.grid.cell(x, y), world.grid.cell(*nearest[:2]), world.grid,
                                  goal_radius_m=max(0.3, reach - 0.3))
             step = NAV.next_action(frame.pose, plan, self.profile) if plan is not None else None
             if step is not None:
+                # committed to as a standing pose: its first turn may take the target out of
+                # view, and map lookup, planning from the map, would turn straight back
+                self.stand = LA.facing_pose(plan, nearest, frame.pose, frame.horizon_deg, self.profile)
                 return self._move(step, "local_adjustment", plan, f"closer to the {cls}")
         if dist > reach + REACH_SLACK or again:
             # clearly beyond reach, or failed from here, and no way nearer from this map: set it
