@@ -8,9 +8,8 @@ from prompter_common.camera import Intrinsics, optical_rotation
 from prompter_common.profile import load_profile
 from prompter_controller.grid import GridFrame
 from prompter_controller.local_adjustment import (centre_horizon, choose_instance, facing_pose, horizon_actions,
-                                                  is_reachable,
-                                                  raw_reach_distance, reach_distance, standing_pose, target_points,
-                                                  turn_actions)
+                                                  is_reachable, raw_reach_distance, reach_distance, standing_pose,
+                                                  target_points, turn_actions)
 
 PROFILE = load_profile("alfred_agent")
 INTR = Intrinsics.from_profile(PROFILE)

@@ -236,8 +236,8 @@ def main(argv=None) -> int:
         scenes = scene_ids(args.scenes, args.split, args.count, args.alfred_root)
         source = ProceduralSource() if args.scenes == "procedural" else make_source("alfred", args.alfred_root)
         meta = {"classes": ["nothing"] + list(V.OBJECTS), "profile": profile.name, "scenes": args.scenes,
-                "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed, "sliced": args.sliced,
-                "width": profile.camera.width, "height": profile.camera.height_px}
+                "split": args.split, "frames_per_scene": args.frames_per_scene, "seed": args.seed,
+                "sliced": args.sliced, "width": profile.camera.width, "height": profile.camera.height_px}
         n = build(Path(args.out), scenes, source, profile, args.frames_per_scene, args.seed, args.resume, meta=meta,
                   sliced=args.sliced)
     except (EpisodeError, ProfileError, FileExistsError) as e:
