@@ -409,8 +409,10 @@ class Policy:
         resembles (a lettuce, a candle)."""
         near = {}
         for i, c in frame.labels.items():
+            if c not in V.PICKUPABLE:
+                continue
             ray = mask_ray(frame.instances == i, frame.intrinsics, frame.camera_position, frame.camera_rotation)
-            if c in V.PICKUPABLE and ray is not None:
+            if ray is not None:
                 near[i] = miss(ray, self.pieces[1])
         best = min(near, key=near.get, default=None)        # the nearest, not the bowl beside it
         return [best] if best is not None and near[best] <= PIECE_MISS else []
