@@ -46,6 +46,27 @@ def test_a_stashed_object_is_the_one_in_the_receptacle():
     assert s.holds(np.array([[1.05, 1.45, 0.9]]))            # within the margin of the box
 
 
+def test_an_object_put_is_known_again_by_the_line_it_was_put_along():
+    # Learned depth can place a bottle put on a toilet's tank half a metre off from a later view;
+    # the put's aim (down at the seat) and the later ray to the bottle still nearly meet.
+    from prompter_controller.triangulation import Ray
+
+    def ray(origin, towards):
+        o = np.array(origin, float)
+        d = np.array(towards, float) - o
+        return Ray(o, d / np.linalg.norm(d))
+
+    bottle = [1.3, 0.05, 1.1]                                      # where it landed, on the tank
+    s = Stash.around("SprayBottle", None, np.array([[1.1, -0.2, 0.8], [1.4, 0.2, 0.8]]),
+                     ray([0.0, 0.0, 1.5], [1.2, 0.0, 0.8]), reach=1.6)
+    misplaced = np.array([[2.1, 0.9, 1.0]])                        # the depth's reading of it
+    assert s.holds(misplaced, ray=ray([0.2, 1.0, 1.5], bottle))    # from the side, 1 m away
+    assert not s.holds(misplaced)                                  # by place alone: elsewhere
+    assert not s.holds(misplaced, ray=ray([0.2, 1.0, 1.5], [1.2, 1.6, 0.9]))   # another bottle
+    behind = ray([2.8, 0.05, 1.5], [3.5, 0.05, 1.1])               # looking away from the put
+    assert not s.holds(misplaced, ray=behind)
+
+
 def test_receptacles_to_look_into_follow_the_given_classes():
     order = container_order("Tomato", [("a", "CounterTop"), ("b", "Fridge"), ("c", "GarbageCan")],
                             UniformProvider(), classes=("GarbageCan", "Fridge"))
@@ -201,3 +222,22 @@ def test_the_first_of_two_objects_put_away_is_no_place_to_look_for_the_second():
     policy._done(Decision("PutObject"), counter, world, None)
     assert policy.subtask == ("Spoon", "PickupObject")
     assert np.argwhere(policy._known(world, "Spoon")).tolist() == [[30, 30]]
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_the_first_of_two_objects_is_avoided_until_the_robot_shuts_it_in(closed):
+    # A newspaper put into a drawer is out of view once the drawer is shut, so a second one seen
+    # just above it is fair game; "already closed" means the mask was another drawer's, and the
+    # first newspaper still lies in the open one, to be avoided.
+    from prompter_common.profile import load_profile
+    from prompter_controller.policy import Decision
+    policy = Policy(load_profile("alfred_agent"), PolicyParams(search="uniform"))
+    policy.reset([("Newspaper", "PickupObject"), ("Drawer", "OpenObject"), ("Drawer", "PutObject"),
+                  ("Drawer", "CloseObject")] * 2)
+    world = view((0.0, 0.0))
+    drawer = np.array([[x, y, 0.5] for x in (0.5, 0.55) for y in (0.5, 0.55)])
+    policy.k, policy.held = 2, (None, "Newspaper")
+    policy._done(Decision("PutObject"), drawer, world, None)
+    policy._done(Decision("CloseObject"), drawer, world, None, changed=closed)
+    assert policy.subtask == ("Newspaper", "PickupObject")
+    assert [s.shut for s in policy.placed] == [closed]

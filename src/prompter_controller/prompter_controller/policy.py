@@ -30,11 +30,13 @@ from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
 from .instance_memory import InstanceMemory
-from .triangulation import Triangulator, cut_by_edge, mask_ray, miss, range_scale, rescale
+from .triangulation import Ray, Triangulator, cut_by_edge, mask_ray, miss, range_scale, rescale
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
 STASH_MARGIN = 0.15        # how far outside a receptacle's seen box a stashed object may show, m
+STASH_MISS = 0.25          # a later view's ray passes this near the line of the put: the object put, m
+STASH_Z_WEIGHT = 0.4       # ... heights counting this much
 REACH_SLACK = 0.1          # beyond reach by more than this: never worth an interaction, m
 REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness of the depth, m
 MIN_REACH = 0.3            # ... but never closer than this, m
@@ -158,23 +160,52 @@ class Place:
 class Stash:
     """An object the robot put into a receptacle: for a re-pickup (heat, cool, clean) that object,
     not another of its class, so one lying in the receptacle's box; for the first of two objects
-    put in place, not that one again."""
+    put in place, not that one again.
+
+    Where perception keeps no ids, learned depth can place the object and the receptacle half a
+    metre apart, from views taken from different sides; the put's own line of sight does not
+    depend on depth: the object lies on it, within the arm's reach (``sight``, ``length``).  A
+    later view whose ray passes near that segment sees the object put."""
     cls: str
     instance: Optional[int]    # the object's id, where perception keeps ids
     lo: np.ndarray             # receptacle's x, y box, grown by STASH_MARGIN
     hi: np.ndarray
     lost: bool = False         # looked there and did not see it: any instance will do
+    sight: Optional[Ray] = None   # the put's aim (``Policy._aim``)
+    shut: bool = False            # closed in by the robot: in no view until opened
+    length: float = 0.0           # how far along it the put can have landed, m
 
     @classmethod
-    def around(cls, obj: str, instance: Optional[int], receptacle_points: np.ndarray) -> "Stash":
+    def around(cls, obj: str, instance: Optional[int], receptacle_points: np.ndarray,
+               sight: Optional[Ray] = None, reach: float = 0.0) -> "Stash":
         xy = receptacle_points[:, :2]
-        return cls(obj, instance, xy.min(axis=0) - STASH_MARGIN, xy.max(axis=0) + STASH_MARGIN)
+        # the arm's reach is horizontal; along a ray tilted down it is longer
+        length = reach / max(float(np.hypot(*sight.direction[:2])), 0.3) if sight is not None else 0.0
+        return cls(obj, instance, xy.min(axis=0) - STASH_MARGIN, xy.max(axis=0) + STASH_MARGIN,
+                   sight=sight, length=length)
 
-    def holds(self, points: np.ndarray, instance: Optional[int] = None) -> bool:
+    def holds(self, points: np.ndarray, instance: Optional[int] = None, ray: Optional[Ray] = None) -> bool:
         if instance is not None and instance == self.instance:
             return True
         c = np.median(points[:, :2], axis=0) if len(points) else None
-        return c is not None and bool(np.all(c >= self.lo) and np.all(c <= self.hi))
+        if c is not None and bool(np.all(c >= self.lo) and np.all(c <= self.hi)):
+            return True
+        return ray is not None and self.seen_along(ray)
+
+    def seen_along(self, ray: Ray) -> bool:
+        """Whether ``ray`` passes within STASH_MISS of the put's line of sight, in front of it.
+        Heights count STASH_Z_WEIGHT as much: the object stands on a surface above or below the
+        point aimed at (a toilet's tank above its bowl)."""
+        if self.sight is None:
+            return False
+        w = np.array([1.0, 1.0, STASH_Z_WEIGHT])
+        ts = np.linspace(0.2, max(self.length, 0.2), 30)
+        pts = (self.sight.origin + ts[:, None] * self.sight.direction) * w
+        o, d = ray.origin * w, ray.direction * w
+        d = d / np.linalg.norm(d)
+        along = (pts - o) @ d
+        off = np.linalg.norm(pts - o - along[:, None] * d, axis=1)
+        return bool(np.any((along > 0.2) & (off <= STASH_MISS)))
 
 
 @dataclass
@@ -283,7 +314,8 @@ class Policy:
         elif decision.mask is not None:
             pts = self._points(frame, decision.mask)
             if success or "is already" in message:  # already open/closed/on/off: the state we want
-                self._done(decision, pts, world, self._id(frame, decision.instance))
+                self._done(decision, pts, world, self._id(frame, decision.instance), self._aim(frame, decision.mask),
+                           changed=success)
                 return
             cls = self.subtask[0]
             self.failed_at.add((_pose_key(frame), decision.action))
@@ -320,8 +352,11 @@ class Policy:
                 self.reason = f"gave up on {decision.action} {self.subtask[0]}: {message}"
                 del self.subtasks[self.k:]
 
-    def _done(self, decision: Decision, pts: np.ndarray, world: MapView, instance: Optional[int]):
-        """A subtask succeeded: remember what moved where, then on to the next subtask."""
+    def _done(self, decision: Decision, pts: np.ndarray, world: MapView, instance: Optional[int],
+              sight: Optional[Ray] = None, changed: bool = True):
+        """A subtask succeeded: remember what moved where (``sight``: where the robot aimed;
+        ``changed``: False where the simulator found the state already so), then on to the next
+        subtask."""
         cls, action = self.subtask
         if action == "PickupObject":
             self.held = (instance, cls)
@@ -332,12 +367,13 @@ class Policy:
             final = [c for c, a in self.subtasks if a == "PutObject"][-1]
             later = [c for c, a in self.subtasks[self.k + 1:] if a == "PickupObject"]
             held, obj = self.held
+            reach = self.profile.arm.reach + REACH_SLACK
             if cls == final and len(pts):   # the first of two objects must not be picked again from where it belongs
-                self.placed.append(Stash.around(obj, held, pts))
+                self.placed.append(Stash.around(obj, held, pts, sight, reach))
                 # nor looked for there by map lookup: what the map holds of it there is this one
                 self._overlay(self.forgotten, obj).add_points(world, pts)
             elif obj in later and len(pts):
-                self.stash = Stash.around(obj, held, pts)
+                self.stash = Stash.around(obj, held, pts, sight, reach)
                 self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
             self.held = None
         if action == "SliceObject" and len(pts) and self.p.pieces_by_place:
@@ -352,6 +388,10 @@ class Policy:
             self.opened.add(cls, pts, instance=instance)
         elif action == "CloseObject":
             self.opened.discard(cls, pts, instance)
+            if changed and self.placed and self.k and self.subtasks[self.k - 1] == (cls, "PutObject"):
+                # what was just put in is shut in now, out of every later view; "already closed"
+                # means the mask was another door's, and the first object still shows
+                self.placed[-1].shut = True
         if action == "OpenObject" and self.k == self.probe and len(pts):
             self.probe = None
             target = next((c for c, a in self.subtasks[self.k + 1:]), None)
@@ -376,7 +416,7 @@ class Policy:
         one, and for the re-pickup of a stashed object, one that lies where it was put."""
         stash = self.stash if (self.stash is not None and self.stash.cls == cls and not self.stash.lost
                                and action == "PickupObject") else None
-        placed = [s for s in self.placed if s.cls == cls] if action == "PickupObject" else []
+        placed = [s for s in self.placed if s.cls == cls and not s.shut] if action == "PickupObject" else []
         excluded = self.excluded.get(cls)
         out = excluded.window(world) if excluded is not None else None
         # an instance's map points are needed only where something is remembered by place
@@ -389,9 +429,12 @@ class Policy:
             pts = self._points(frame, frame.instances == i) if by_place else np.zeros((0, 3))
             if self.ignored.get(cls, pts, -1, key) >= self.t or (cls, pts, key) in self.full:
                 continue
-            if stash is not None and not stash.holds(pts, key):
+            # without ids, also the ray to it: learned depth may misplace it by half a metre
+            ray = (mask_ray(frame.instances == i, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+                   if key is None and (stash is not None or placed) else None)
+            if stash is not None and not stash.holds(pts, key, ray):
                 continue
-            if any(s.instance == key if key is not None else s.holds(pts) for s in placed):
+            if any(s.instance == key if key is not None else s.holds(pts, ray=ray) for s in placed):
                 continue
             if out is not None and len(pts) and _at(out, world, np.median(pts[:, :2], axis=0)):
                 continue
@@ -676,6 +719,18 @@ class Policy:
         """Leave this instance alone for a while (``ignore_steps``) and explore instead."""
         self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance))
         self.stand, self.pending = None, []
+
+    @staticmethod
+    def _aim(frame, mask) -> Optional[Ray]:
+        """The ray through the mask's pixel nearest the image centre: an object is put down
+        where the robot looks (ALFRED's PutObject keeps it in view, near the middle)."""
+        v, u = np.nonzero(mask)
+        if not len(u):
+            return None
+        k = int(np.argmin((u - frame.intrinsics.cx) ** 2 + (v - frame.intrinsics.cy) ** 2))
+        one = np.zeros_like(mask, dtype=bool)
+        one[v[k], u[k]] = True
+        return mask_ray(one, frame.intrinsics, frame.camera_position, frame.camera_rotation)
 
     @staticmethod
     def _id(frame, instance) -> Optional[int]:
