@@ -241,3 +241,25 @@ def test_the_first_of_two_objects_is_avoided_until_the_robot_shuts_it_in(closed)
     policy._done(Decision("CloseObject"), drawer, world, None, changed=closed)
     assert policy.subtask == ("Newspaper", "PickupObject")
     assert [s.shut for s in policy.placed] == [closed]
+
+
+@pytest.mark.parametrize("moved", [False, True])
+def test_a_faucet_turned_on_is_turned_off_where_it_was_turned_on(moved):
+    # A running faucet is another colour, which the detector never learned: once on, it is gone
+    # from view. It has not moved, so from the same pose its mask is still the faucet's; from
+    # another pose the old mask says nothing.
+    policy, frame = cabinet_in_view([("Faucet", "ToggleObjectOn"), ("Faucet", "ToggleObjectOff")], 1.0,
+                                    stable_ids=False)
+    frame.labels = {5: "Faucet"}
+    world = view((-2.0, -2.0), shape=(80, 80))
+    on = policy.decide(frame, world)
+    assert on.action == "ToggleObjectOn"
+    policy.feedback(on, True, "", frame, world)
+    frame.instances, frame.labels = np.zeros_like(frame.instances), {}     # no faucet in view now
+    if moved:
+        frame.pose, frame.camera_position = (0.25, 0.0, 0.0), frame.camera_position + [0.25, 0.0, 0.0]
+    off = policy.decide(frame, world)
+    if moved:
+        assert off.action != "ToggleObjectOff"
+    else:
+        assert off.action == "ToggleObjectOff" and np.array_equal(off.mask, on.mask)

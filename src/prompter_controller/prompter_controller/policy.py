@@ -252,6 +252,7 @@ class Policy:
         self.placed: List[Stash] = []          # objects already put in the final receptacle
         self.opened = InstanceMemory()         # containers this robot opened and has not closed
         self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
+        self.last_act: Optional[Tuple[str, tuple, np.ndarray]] = None   # (class, pose, mask) of the last success
         self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
         self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
@@ -277,6 +278,10 @@ class Policy:
         chosen = self._target_in_view(frame, world, cls, action)
         if chosen is not None:
             chosen = (*chosen, self._target_points(frame, cls, chosen[1]))     # (instance, mask, map points)
+        if chosen is None:
+            d = self._act_again(frame, cls, action)
+            if d is not None:
+                return d
         if chosen is not None and action == "OpenObject" and (cls, chosen[2], self._id(frame, chosen[0])) in self.opened:
             # Open already (this robot opened it): nothing to do, and no failed action to spend.
             if self.k == self.probe:
@@ -314,6 +319,9 @@ class Policy:
         elif decision.mask is not None:
             pts = self._points(frame, decision.mask)
             if success or "is already" in message:  # already open/closed/on/off: the state we want
+                # what was acted on stays put, unless it was picked up
+                self.last_act = (self.subtask[0], _pose_key(frame), decision.mask) \
+                    if self.subtask[1] != "PickupObject" else None
                 self._done(decision, pts, world, self._id(frame, decision.instance), self._aim(frame, decision.mask),
                            changed=success)
                 return
@@ -459,6 +467,16 @@ class Policy:
                 near[i] = miss(ray, self.pieces[1])
         best = min(near, key=near.get, default=None)        # the nearest, not the bowl beside it
         return [best] if best is not None and near[best] <= PIECE_MISS else []
+
+    def _act_again(self, frame, cls, action) -> Optional[Decision]:
+        """The receptacle just acted on, from the same pose, where its mask was: a running
+        faucet or a shut door may look unlike anything the detector learned, but it has not
+        moved. Once, and only if the robot has not moved since."""
+        last, self.last_act = self.last_act, None
+        if last is None or last[0] != cls or last[1] != _pose_key(frame) or (last[1], action) in self.failed_at:
+            return None
+        mask = last[2]
+        return Decision(action, mask=mask, planner="local_adjustment", message=f"{cls} where it was last acted on")
 
     # -- local adjustment: the target is in view -------------------------------------------------
     def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask, pts) -> Optional[Decision]:
