@@ -263,3 +263,51 @@ def test_a_faucet_turned_on_is_turned_off_where_it_was_turned_on(moved):
         assert off.action != "ToggleObjectOff"
     else:
         assert off.action == "ToggleObjectOff" and np.array_equal(off.mask, on.mask)
+
+
+def test_a_wrong_object_picked_up_goes_back_at_once_and_its_place_is_set_aside():
+    # A learned "apple" that is a tomato: the simulator's answer names what it picked up. The
+    # subtask is not done, the tomato goes back through the same mask, and the apple is looked
+    # for elsewhere.
+    policy, frame = cabinet_in_view([("Apple", "PickupObject"), ("Microwave", "PutObject")], 1.0, stable_ids=False)
+    frame.labels = {5: "Apple"}
+    world = view((-2.0, -2.0), shape=(80, 80))
+    pick = policy.decide(frame, world)
+    assert pick.action == "PickupObject"
+    policy.feedback(pick, True, "picked up Tomato", frame, world)
+    assert policy.subtask == ("Apple", "PickupObject") and policy.held == (None, "Tomato")
+    back = policy.decide(frame, world)
+    assert back.action == "PutObject" and np.array_equal(back.mask, pick.mask)
+    policy.feedback(back, True, "put Tomato on CounterTop", frame, world)
+    assert policy.subtask == ("Apple", "PickupObject") and policy.held is None
+    d = policy.decide(frame, world)
+    assert d is None or d.action != "PickupObject"        # not the tomato again
+
+
+def test_an_object_put_on_the_wrong_receptacle_is_picked_up_again():
+    # A learned "sink" that is the counter beside it: "put Apple on CounterTop". The apple is
+    # not in the sink, so the plan picks it up again before the sink is tried elsewhere.
+    policy, frame = cabinet_in_view([("SinkBasin", "PutObject"), ("Faucet", "ToggleObjectOn")], 1.0,
+                                    stable_ids=False)
+    frame.labels = {5: "SinkBasin"}
+    policy.held = (None, "Apple")
+    world = view((-2.0, -2.0), shape=(80, 80))
+    put = policy.decide(frame, world)
+    assert put.action == "PutObject"
+    policy.feedback(put, True, "put Apple on CounterTop", frame, world)
+    assert policy.subtasks[policy.k:] == [("Apple", "PickupObject"), ("SinkBasin", "PutObject"),
+                                          ("Faucet", "ToggleObjectOn")]
+    assert policy.held is None and policy.stash is not None and policy.stash.cls == "Apple"
+
+
+@pytest.mark.parametrize("then, kept", [("SliceObject", True), ("PutObject", False)])
+def test_a_butter_knife_picked_up_for_a_knife_is_kept_only_to_slice_with(then, kept):
+    # ALFRED slices with either knife; a task that moves a knife needs that knife.
+    policy, frame = cabinet_in_view([("Knife", "PickupObject"), ("Apple" if then == "SliceObject" else "Drawer", then)],
+                                    1.0, stable_ids=False)
+    frame.labels = {5: "Knife"}
+    world = view((-2.0, -2.0), shape=(80, 80))
+    pick = policy.decide(frame, world)
+    policy.feedback(pick, True, "picked up ButterKnife", frame, world)
+    assert (policy.subtask[1] == then) == kept
+    assert (policy.put_back is None) == kept

@@ -15,6 +15,7 @@ Failed moves are written into a collision layer that the planner treats as obsta
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -45,6 +46,11 @@ MIN_REACH = 0.3            # ... but never closer than this, m
 # distance bands (34 valid_seen episodes)
 RANGE_RATIO = (0.4, 2.5)
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
+CUTTERS = ("Knife", "ButterKnife")   # ALFRED slices with either
+PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
+# the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
+# "opened Fridge", "switched DeskLamp on", "sliced Bread", "CloseObject: Box is already closed"
+ACTED_ON = re.compile(r"^(?:picked up|put \w+ on|opened|closed|switched|sliced) (\w+)|^\w+: (\w+) is already")
 GOALS_PER_STEP = 8         # search goals one step may rule out (unapproachable ones) before it turns
 
 
@@ -253,6 +259,7 @@ class Policy:
         self.opened = InstanceMemory()         # containers this robot opened and has not closed
         self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
         self.last_act: Optional[Tuple[str, tuple, np.ndarray]] = None   # (class, pose, mask) of the last success
+        self.put_back: Optional[Tuple[tuple, np.ndarray, str]] = None   # (pose, mask, class) of a wrong pickup
         self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
         self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
@@ -272,6 +279,11 @@ class Policy:
             return None
         self.t += 1
         cls, action = self.subtask
+        if self.put_back is not None:   # picked up something else: back where it came from, at once
+            pose, mask, other = self.put_back
+            self.put_back = None
+            if pose == _pose_key(frame):
+                return Decision("PutObject", mask=mask, planner=PUT_BACK, message=f"putting the {other} back")
         obstacles = world.obstacles | self.collisions.window(world)
         traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         self._watch_for_loops(frame, world, cls)
@@ -316,8 +328,14 @@ class Policy:
                                         self.profile.base.step, self.profile.base.radius)
             self.collisions.add(world, cells)
             self.pending = []
+        elif decision.planner == PUT_BACK:
+            self._put_back_answer(success, message, frame)
         elif decision.mask is not None:
             pts = self._points(frame, decision.mask)
+            other = acted_on(message) if (success or "is already" in message) else None
+            if other is not None and not self._meant(other):
+                self._acted_on_other(decision, other, success, message, pts, frame, world)
+                return
             if success or "is already" in message:  # already open/closed/on/off: the state we want
                 # what was acted on stays put, unless it was picked up
                 self.last_act = (self.subtask[0], _pose_key(frame), decision.mask) \
@@ -333,13 +351,8 @@ class Policy:
                 self.stand = None
             if "cannot be" in message or ("is closed" in message and cls not in V.OPENABLE):
                 # the mask lies mostly on another object (a learned mask spilling over, or the
-                # wrong class; a sink's mask that is a fridge's "is closed"): look elsewhere, and
-                # after a second such answer from that place never there again
-                key = self._id(frame, decision.instance)
-                if (cls, pts, key) in self.miscast:
-                    self._rule_out(world, cls, pts)
-                self.miscast.add(cls, pts, instance=key)
-                self._set_aside(frame, cls, decision.instance, pts)
+                # wrong class; a sink's mask that is a fridge's "is closed")
+                self._miscast(frame, world, cls, decision.instance, pts)
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
                 self.subtasks.insert(self.k, (cls, "OpenObject"))   # the other one must be opened first
@@ -353,12 +366,77 @@ class Policy:
                 self.reach_short += REACH_SHORTFALL
                 self.stand = None
                 self.rays.reset()
-            if self.retries > self.p.interaction_retries:
-                if self.k == self.probe:
-                    self._drop_probe()
-                    return
-                self.reason = f"gave up on {decision.action} {self.subtask[0]}: {message}"
-                del self.subtasks[self.k:]
+            self._give_up_after_retries(decision, message)
+
+    def _give_up_after_retries(self, decision: Decision, message: str):
+        if self.retries > self.p.interaction_retries:
+            if self.k == self.probe:
+                self._drop_probe()
+                return
+            self.reason = f"gave up on {decision.action} {self.subtask[0]}: {message}"
+            del self.subtasks[self.k:]
+
+    def _miscast(self, frame, world, cls, instance, pts) -> None:
+        """The mask was another object's: look elsewhere, and after a second such answer from
+        that place never there again."""
+        key = self._id(frame, instance)
+        if (cls, pts, key) in self.miscast:
+            self._rule_out(world, cls, pts)
+        self.miscast.add(cls, pts, instance=key)
+        self._set_aside(frame, cls, instance, pts)
+
+    def _meant(self, other: str) -> bool:
+        """Whether the class the simulator acted on is the subtask's: itself, or for the knife
+        picked up to slice with, either knife (both cut)."""
+        cls, action = self.subtask
+        nxt = self.subtasks[self.k + 1] if self.k + 1 < len(self.subtasks) else ("", "")
+        return other == cls or (action == "PickupObject" and nxt[1] == "SliceObject"
+                                and cls in CUTTERS and other in CUTTERS)
+
+    def _acted_on_other(self, decision, other, changed, message, pts, frame, world):
+        """The simulator acted on ``other``, not the target (a learned mask on a neighbour, or a
+        class the network confuses): the subtask is not done, that place is the other object's,
+        and what moved is undone: a wrong object picked up goes back at once, one put on the
+        wrong receptacle is picked up again."""
+        cls, action = self.subtask
+        self._miscast(frame, world, cls, decision.instance, pts)
+        self.failed_at.add((_pose_key(frame), action))
+        if changed and action == "PickupObject":
+            self.held = (None, other)
+            self.put_back = (_pose_key(frame), decision.mask, other)
+        elif changed and action == "PutObject" and self.held is not None:
+            obj = self.held[1]
+            reach = self.profile.arm.reach + REACH_SLACK
+            self.stash = Stash.around(obj, None, pts, self._aim(frame, decision.mask), reach)
+            self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
+            if obj.endswith("Sliced") and self.p.pieces_by_place:
+                self.pieces = (obj, np.median(pts, axis=0))
+            self.held = None
+            self.subtasks.insert(self.k, (obj, "PickupObject"))
+            self._new_subtask()
+            return
+        elif changed and action == "OpenObject":
+            self.opened.add(other, pts, instance=self._id(frame, decision.instance))
+        self.retries += 1
+        self._give_up_after_retries(decision, f"{message} (meant for the {cls})")
+
+    def _put_back_answer(self, success: bool, message: str, frame):
+        """Where the wrong object could not go back, it goes onto the largest surface in view
+        that takes it, as a subtask of its own; with none in view the robot gives up."""
+        other = self.held[1] if self.held else None
+        if success or other is None:
+            self.held = None
+            return
+        sizes = {}
+        for i, c in frame.labels.items():
+            if _can_hold(c, other):
+                sizes[c] = sizes.get(c, 0) + int((frame.instances == i).sum())
+        if not sizes:
+            self.reason = f"holding a {other} picked up by mistake: {message}"
+            del self.subtasks[self.k:]
+            return
+        self.subtasks.insert(self.k, (max(sizes, key=sizes.get), "PutObject"))
+        self._new_subtask()
 
     def _done(self, decision: Decision, pts: np.ndarray, world: MapView, instance: Optional[int],
               sight: Optional[Ray] = None, changed: bool = True):
@@ -784,6 +862,13 @@ class Policy:
         if not self.p.interaction_offset or action not in self.profile.interaction.deforming_actions:
             return 0.0
         return self.profile.interaction.deform_offset + self.offset_extra
+
+
+def acted_on(message: str) -> Optional[str]:
+    """The class the simulator names as acted on in its answer to a successful interaction
+    (or an "already" one), or None."""
+    m = ACTED_ON.match(message)
+    return next((g for g in m.groups() if g), None) if m else None
 
 
 def _pose_key(frame) -> tuple:
