@@ -311,3 +311,14 @@ def test_a_butter_knife_picked_up_for_a_knife_is_kept_only_to_slice_with(then, k
     policy.feedback(pick, True, "picked up ButterKnife", frame, world)
     assert (policy.subtask[1] == then) == kept
     assert (policy.put_back is None) == kept
+
+
+def test_a_wrong_put_with_no_depth_under_its_mask_still_asks_for_the_object_again():
+    policy, frame = cabinet_in_view([("SinkBasin", "PutObject")], 1.0, stable_ids=False)
+    frame.labels = {5: "SinkBasin"}
+    policy.held = (None, "Apple")
+    world = view((-2.0, -2.0), shape=(80, 80))
+    put = policy.decide(frame, world)
+    frame.depth = np.zeros_like(frame.depth)          # no valid depth: no points under the mask
+    policy.feedback(put, True, "put Apple on CounterTop", frame, world)
+    assert policy.subtask == ("Apple", "PickupObject") and policy.held is None

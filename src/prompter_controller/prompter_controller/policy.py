@@ -406,11 +406,12 @@ class Policy:
             self.put_back = (_pose_key(frame), decision.mask, other)
         elif changed and action == "PutObject" and self.held is not None:
             obj = self.held[1]
-            reach = self.profile.arm.reach + REACH_SLACK
-            self.stash = Stash.around(obj, None, pts, self._aim(frame, decision.mask), reach)
-            self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
-            if obj.endswith("Sliced") and self.p.pieces_by_place:
-                self.pieces = (obj, np.median(pts, axis=0))
+            if len(pts):   # where it went, to pick it up from
+                reach = self.profile.arm.reach + REACH_SLACK
+                self.stash = Stash.around(obj, None, pts, self._aim(frame, decision.mask), reach)
+                self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
+                if obj.endswith("Sliced") and self.p.pieces_by_place:
+                    self.pieces = (obj, np.median(pts, axis=0))
             self.held = None
             self.subtasks.insert(self.k, (obj, "PickupObject"))
             self._new_subtask()
