@@ -46,6 +46,8 @@ OPENABLE: Tuple[str, ...] = tuple(_DATA["openable"]) + tuple(_DATA["extra_openab
 TOGGLEABLE: Tuple[str, ...] = tuple(_DATA["toggleable"])
 LIGHT_SOURCES: Tuple[str, ...] = tuple(_DATA["light_sources"])
 SLICEABLE: Tuple[str, ...] = tuple(_DATA["sliceable"])
+# What slices: ALFRED's check is '"Knife" in held objectId', so a butter knife cuts too.
+KNIVES: Tuple[str, ...] = ("Knife", "ButterKnife")
 HEATABLE: Tuple[str, ...] = tuple(_DATA["heatable"])
 COOLABLE: Tuple[str, ...] = tuple(_DATA["coolable"])
 CLEANABLE: Tuple[str, ...] = tuple(_DATA["cleanable"])

@@ -46,7 +46,6 @@ MIN_REACH = 0.3            # ... but never closer than this, m
 # distance bands (34 valid_seen episodes)
 RANGE_RATIO = (0.4, 2.5)
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
-CUTTERS = ("Knife", "ButterKnife")   # ALFRED slices with either
 PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
 # the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
 # "opened Fridge", "switched DeskLamp on", "sliced Bread", "CloseObject: Box is already closed"
@@ -391,7 +390,7 @@ class Policy:
         cls, action = self.subtask
         nxt = self.subtasks[self.k + 1] if self.k + 1 < len(self.subtasks) else ("", "")
         return other == cls or (action == "PickupObject" and nxt[1] == "SliceObject"
-                                and cls in CUTTERS and other in CUTTERS)
+                                and cls in V.KNIVES and other in V.KNIVES)
 
     def _acted_on_other(self, decision, other, changed, message, pts, frame, world):
         """The simulator acted on ``other``, not the target (a learned mask on a neighbour, or a

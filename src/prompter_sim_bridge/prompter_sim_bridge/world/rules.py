@@ -22,7 +22,6 @@ from prompter_common import vocabulary as V
 from . import builder, placement
 from .scene import Receptacle, SceneObject
 
-KNIVES = ("Knife", "ButterKnife")     # ALFRED's check is '"Knife" in held objectId', so both cut
 WATER_HOLDERS = ("Cup", "Mug", "Bowl", "Pot", "Kettle", "WateringCan")
 
 
@@ -187,7 +186,7 @@ def toggle_off(world, sid, cls):
 
 def slice_(world, sid, cls):
     held = world.scene.object(world.holding) if world.holding else None
-    if held is None or held.cls not in KNIVES:
+    if held is None or held.cls not in V.KNIVES:
         return False, "SliceObject: needs a knife in hand"
     o = world.scene.object(sid)
     if o is None or cls not in V.SLICEABLE or o.sliced:
