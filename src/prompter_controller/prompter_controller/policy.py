@@ -31,7 +31,7 @@ from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
 from .instance_memory import InstanceMemory
-from .triangulation import Ray, Triangulator, cut_by_edge, mask_ray, miss, range_scale, rescale
+from .triangulation import Ray, Triangulator, cut_by_edge, mask_ray, miss, pixel_ray, range_scale, rescale
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
@@ -406,9 +406,7 @@ class Policy:
         elif changed and action == "PutObject" and self.held is not None:
             obj = self.held[1]
             if len(pts):   # where it went, to pick it up from
-                reach = self.profile.arm.reach + REACH_SLACK
-                self.stash = Stash.around(obj, None, pts, self._aim(frame, decision.mask), reach)
-                self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
+                self._stash(obj, None, pts, self._aim(frame, decision.mask))
                 if obj.endswith("Sliced") and self.p.pieces_by_place:
                     self.pieces = (obj, np.median(pts, axis=0))
             self.held = None
@@ -453,14 +451,12 @@ class Policy:
             final = [c for c, a in self.subtasks if a == "PutObject"][-1]
             later = [c for c, a in self.subtasks[self.k + 1:] if a == "PickupObject"]
             held, obj = self.held
-            reach = self.profile.arm.reach + REACH_SLACK
             if cls == final and len(pts):   # the first of two objects must not be picked again from where it belongs
-                self.placed.append(Stash.around(obj, held, pts, sight, reach))
+                self.placed.append(Stash.around(obj, held, pts, sight, self.profile.arm.reach + REACH_SLACK))
                 # nor looked for there by map lookup: what the map holds of it there is this one
                 self._overlay(self.forgotten, obj).add_points(world, pts)
             elif obj in later and len(pts):
-                self.stash = Stash.around(obj, held, pts, sight, reach)
-                self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
+                self._stash(obj, held, pts, sight)
             self.held = None
         if action == "SliceObject" and len(pts) and self.p.pieces_by_place:
             cut = self.rays.estimate() if self.rays_of == (self.k, cls) else None
@@ -485,6 +481,11 @@ class Policy:
                 self.focus.append(Place(target, pts, self.p.inspect_reach_m, "inspect"))
         self.k += 1
         self._new_subtask()
+
+    def _stash(self, obj, instance, pts, sight):
+        """Remember where ``obj`` was put down, to pick it up from there again."""
+        self.stash = Stash.around(obj, instance, pts, sight, self.profile.arm.reach + REACH_SLACK)
+        self.focus.append(Place(obj, pts, self.p.inspect_reach_m, "stash"))
 
     def _new_subtask(self):
         self.retries, self.offset_extra, self.reach_short, self.goal = 0, 0.0, 0.0, None
@@ -553,8 +554,7 @@ class Policy:
         last, self.last_act = self.last_act, None
         if last is None or last[0] != cls or last[1] != _pose_key(frame) or (last[1], action) in self.failed_at:
             return None
-        mask = last[2]
-        return Decision(action, mask=mask, planner="local_adjustment", message=f"{cls} where it was last acted on")
+        return Decision(action, mask=last[2], planner="local_adjustment", message=f"{cls} where it was last acted on")
 
     # -- local adjustment: the target is in view -------------------------------------------------
     def _local_adjustment(self, frame, world, traversable, cls, action, instance, mask, pts) -> Optional[Decision]:
@@ -824,9 +824,7 @@ class Policy:
         if not len(u):
             return None
         k = int(np.argmin((u - frame.intrinsics.cx) ** 2 + (v - frame.intrinsics.cy) ** 2))
-        one = np.zeros_like(mask, dtype=bool)
-        one[v[k], u[k]] = True
-        return mask_ray(one, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+        return pixel_ray(float(u[k]), float(v[k]), frame.intrinsics, frame.camera_position, frame.camera_rotation)
 
     @staticmethod
     def _id(frame, instance) -> Optional[int]:

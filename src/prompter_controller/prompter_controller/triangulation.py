@@ -37,7 +37,12 @@ def mask_ray(mask: np.ndarray, intr: Intrinsics, cam_position, cam_rotation) -> 
     v, u = np.nonzero(mask)
     if not len(u):
         return None
-    optical = np.array([(np.median(u) - intr.cx) / intr.fx, (np.median(v) - intr.cy) / intr.fy, 1.0])
+    return pixel_ray(float(np.median(u)), float(np.median(v)), intr, cam_position, cam_rotation)
+
+
+def pixel_ray(u: float, v: float, intr: Intrinsics, cam_position, cam_rotation) -> Ray:
+    """The ray from the camera through pixel (u, v)."""
+    optical = np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
     n = float(np.linalg.norm(optical))
     return Ray(np.asarray(cam_position, float), np.asarray(cam_rotation, float) @ optical / n, n)
 
