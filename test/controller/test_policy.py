@@ -171,21 +171,24 @@ def test_a_closed_door_under_a_mask_meant_for_what_cannot_close_sets_that_instan
         assert d is None or d.action != "PutObject"
 
 
-def test_a_place_whose_mask_was_another_object_twice_is_ruled_out():
+@pytest.mark.parametrize("depths", [(1.0, 0.9, 0.8), (1.0, 1.3, 0.8)])
+def test_a_place_whose_mask_was_another_object_twice_is_ruled_out(depths):
     # A learned "knife" that is the sink's: each "cannot be" sets the place aside for a while,
-    # the second rules it out for good.
-    policy, frame = cabinet_in_view([("Knife", "PickupObject")], 1.0, stable_ids=False)
+    # the second rules it out for good. In the second case learned depth reads the second view
+    # 0.4 m too far: by its points another place, by the ray to it the same.
+    policy, frame = cabinet_in_view([("Knife", "PickupObject")], depths[0], stable_ids=False)
     frame.labels = {5: "Knife"}
     world = view((-2.0, -2.0), shape=(80, 80))
     for strike in range(2):
+        frame.depth = np.full_like(frame.depth, depths[strike])
         d = policy.decide(frame, world)
         assert d.action == "PickupObject"
         policy.feedback(d, False, "PickupObject: SinkBasin cannot be picked up", frame, world)
         # then a step nearer (a fresh pose, the same place), long after the set-aside ran out
         frame.pose, frame.camera_position = (frame.pose[0] + 0.1, 0.0, 0.0), frame.camera_position + [0.1, 0.0, 0.0]
-        frame.depth = frame.depth - 0.1
         policy.t += policy.p.ignore_steps + 1
     assert policy.subtasks == [("Knife", "PickupObject")]
+    frame.depth = np.full_like(frame.depth, depths[2])
     d = policy.decide(frame, world)
     assert d.action != "PickupObject"               # ruled out: no third try at the same place
 

@@ -30,8 +30,9 @@ from . import local_adjustment as LA
 from . import navigation as NAV
 from . import semantic_search as SS
 from .grid import GridFrame
-from .instance_memory import InstanceMemory
-from .triangulation import Ray, Triangulator, cut_by_edge, mask_ray, miss, pixel_ray, range_scale, rescale
+from .instance_memory import InstanceMemory, Sight
+from .triangulation import (RANGE_RATIO, Ray, Triangulator, cut_by_edge, mask_ray, miss, pixel_ray,
+                            range_scale, rescale, segment_miss)
 
 OFF = 1 << 30              # keeps global cell indices positive inside an overlay key
 LOOKUP_HEIGHT = 0.8        # assumed height of a target known only from the map, m
@@ -41,10 +42,7 @@ STASH_Z_WEIGHT = 0.4       # ... heights counting this much
 REACH_SLACK = 0.1          # beyond reach by more than this: never worth an interaction, m
 REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness of the depth, m
 MIN_REACH = 0.3            # ... but never closer than this, m
-# a crossing's range over the frame's own depth at the same pixel: on the agent's frames the
-# network's depth over the truth has 10th percentiles down to 0.42 and 90th up to 2.27 over the
-# distance bands (34 valid_seen episodes)
-RANGE_RATIO = (0.4, 2.5)
+MISCAST_STRIKES = 2        # answers that the mask was another object's before a place is ruled out
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
 PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
 # the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
@@ -201,16 +199,8 @@ class Stash:
         """Whether ``ray`` passes within STASH_MISS of the put's line of sight, in front of it.
         Heights count STASH_Z_WEIGHT as much: the object stands on a surface above or below the
         point aimed at (a toilet's tank above its bowl)."""
-        if self.sight is None:
-            return False
-        w = np.array([1.0, 1.0, STASH_Z_WEIGHT])
-        ts = np.linspace(0.2, max(self.length, 0.2), 30)
-        pts = (self.sight.origin + ts[:, None] * self.sight.direction) * w
-        o, d = ray.origin * w, ray.direction * w
-        d = d / np.linalg.norm(d)
-        along = (pts - o) @ d
-        off = np.linalg.norm(pts - o - along[:, None] * d, axis=1)
-        return bool(np.any((along > 0.2) & (off <= STASH_MISS)))
+        return self.sight is not None and segment_miss(
+            ray, self.sight, 0.2, max(self.length, 0.2), STASH_Z_WEIGHT) <= STASH_MISS
 
 
 @dataclass
@@ -241,7 +231,7 @@ class Policy:
         self.forgotten: Dict[str, Overlay] = {}   # class -> cells where it is known not to be
         self.excluded: Dict[str, Overlay] = {}    # class -> where receptacles refused an object (full)
         self.full = InstanceMemory()              # ... and those receptacles
-        self.miscast = InstanceMemory()           # class -> where its mask was another object's
+        self.miscast = InstanceMemory()           # class -> where its mask was another object's (strikes)
         self.inspected: Dict[str, Overlay] = {}   # receptacle class -> cells already looked into
         self.goal: Optional[Tuple[float, float]] = None
         self.search_goals = 0
@@ -346,12 +336,13 @@ class Policy:
             self.failed_at.add((_pose_key(frame), decision.action))
             if "no room" in message:   # this receptacle is full: another of its class may not be
                 self._rule_out(world, cls, pts)
-                self.full.add(cls, pts, instance=self._id(frame, decision.instance))
+                self.full.add(cls, pts, instance=self._id(frame, decision.instance),
+                              sight=self._sight(frame, decision.mask))
                 self.stand = None
             if "cannot be" in message or ("is closed" in message and cls not in V.OPENABLE):
                 # the mask lies mostly on another object (a learned mask spilling over, or the
                 # wrong class; a sink's mask that is a fridge's "is closed")
-                self._miscast(frame, world, cls, decision.instance, pts)
+                self._miscast(frame, world, cls, decision.instance, pts, decision.mask)
             self.retries += 1
             if decision.action == "PutObject" and cls in V.OPENABLE and ("no room" in message or "is closed" in message):
                 self.subtasks.insert(self.k, (cls, "OpenObject"))   # the other one must be opened first
@@ -375,14 +366,15 @@ class Policy:
             self.reason = f"gave up on {decision.action} {self.subtask[0]}: {message}"
             del self.subtasks[self.k:]
 
-    def _miscast(self, frame, world, cls, instance, pts) -> None:
+    def _miscast(self, frame, world, cls, instance, pts, mask) -> None:
         """The mask was another object's: look elsewhere, and after a second such answer from
         that place never there again."""
-        key = self._id(frame, instance)
-        if (cls, pts, key) in self.miscast:
+        key, sight = self._id(frame, instance), self._sight(frame, mask)
+        strikes = self.miscast.get(cls, pts, 0, key, sight) + 1
+        if strikes >= MISCAST_STRIKES:
             self._rule_out(world, cls, pts)
-        self.miscast.add(cls, pts, instance=key)
-        self._set_aside(frame, cls, instance, pts)
+        self.miscast.add(cls, pts, strikes, key, sight)
+        self._set_aside(frame, cls, instance, pts, mask)
 
     def _meant(self, other: str) -> bool:
         """Whether the class the simulator acted on is the subtask's: itself, or for the knife
@@ -398,7 +390,7 @@ class Policy:
         and what moved is undone: a wrong object picked up goes back at once, one put on the
         wrong receptacle is picked up again."""
         cls, action = self.subtask
-        self._miscast(frame, world, cls, decision.instance, pts)
+        self._miscast(frame, world, cls, decision.instance, pts, decision.mask)
         self.failed_at.add((_pose_key(frame), action))
         if changed and action == "PickupObject":
             self.held = (None, other)
@@ -507,18 +499,20 @@ class Policy:
         excluded = self.excluded.get(cls)
         out = excluded.window(world) if excluded is not None else None
         # an instance's map points are needed only where something is remembered by place
-        by_place = bool(self.ignored.entries or self.full.entries or stash or placed or out is not None)
+        by_place = bool(self.ignored.entries or self.full.entries or self.miscast.entries or stash or placed
+                        or out is not None)
         ids = []
         for i, c in frame.labels.items():
             if c != cls:
                 continue
-            key = self._id(frame, i)
-            pts = self._points(frame, frame.instances == i) if by_place else np.zeros((0, 3))
-            if self.ignored.get(cls, pts, -1, key) >= self.t or (cls, pts, key) in self.full:
-                continue
+            key, m = self._id(frame, i), frame.instances == i
+            pts = self._points(frame, m) if by_place else np.zeros((0, 3))
             # without ids, also the ray to it: learned depth may misplace it by half a metre
-            ray = (mask_ray(frame.instances == i, frame.intrinsics, frame.camera_position, frame.camera_rotation)
-                   if key is None and (stash is not None or placed) else None)
+            sight = self._sight(frame, m) if by_place else None
+            if (self.ignored.get(cls, pts, -1, key, sight) >= self.t or (cls, pts, key, sight) in self.full
+                    or self.miscast.get(cls, pts, 0, key, sight) >= MISCAST_STRIKES):
+                continue
+            ray = sight.ray if sight is not None else None
             if stash is not None and not stash.holds(pts, key, ray):
                 continue
             if any(s.instance == key if key is not None else s.holds(pts, ray=ray) for s in placed):
@@ -597,7 +591,7 @@ class Policy:
         if dist > reach + REACH_SLACK or again:
             # clearly beyond reach, or failed from here, and no way nearer from this map: set it
             # aside and explore
-            return self._set_aside(frame, cls, instance, pts)
+            return self._set_aside(frame, cls, instance, pts, mask)
         # nothing better to do: let the simulator judge (a failure counts towards giving up)
         return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                         message=f"{cls} at {dist:.2f} m (trying)")
@@ -794,8 +788,9 @@ class Policy:
             self._overlay(self.forgotten, cls).add_points(world, self.place.points)
         for i, c in frame.labels.items():
             if c == cls:
-                self.ignored.add(cls, self._points(frame, frame.instances == i), self.t + self.p.ignore_steps,
-                                 self._id(frame, i))
+                m = frame.instances == i
+                self.ignored.add(cls, self._points(frame, m), self.t + self.p.ignore_steps, self._id(frame, i),
+                                 self._sight(frame, m))
         here = np.zeros(world.obstacles.shape, bool)
         SS.mark_searched(here, world.grid, frame.pose, 360.0, self.p.searched_range_m)
         self.searched.add(world, here)
@@ -811,9 +806,9 @@ class Policy:
         self._overlay(self.excluded, cls).add_points(world, pts)
         self._overlay(self.forgotten, cls).add_points(world, pts)
 
-    def _set_aside(self, frame, cls, instance, pts) -> None:
+    def _set_aside(self, frame, cls, instance, pts, mask) -> None:
         """Leave this instance alone for a while (``ignore_steps``) and explore instead."""
-        self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance))
+        self.ignored.add(cls, pts, self.t + self.p.ignore_steps, self._id(frame, instance), self._sight(frame, mask))
         self.stand, self.pending = None, []
 
     @staticmethod
@@ -825,6 +820,14 @@ class Policy:
             return None
         k = int(np.argmin((u - frame.intrinsics.cx) ** 2 + (v - frame.intrinsics.cy) ** 2))
         return pixel_ray(float(u[k]), float(v[k]), frame.intrinsics, frame.camera_position, frame.camera_rotation)
+
+    @staticmethod
+    def _sight(frame, mask) -> Optional[Sight]:
+        """The ray to the mask and its range by the frame's depth, where perception keeps no ids
+        (with ids an instance is known by its id)."""
+        ray = None if frame.stable_ids else mask_ray(mask, frame.intrinsics, frame.camera_position,
+                                                     frame.camera_rotation)
+        return None if ray is None else Sight(ray, ray.per_depth * float(np.median(frame.depth[mask])))
 
     @staticmethod
     def _id(frame, instance) -> Optional[int]:

@@ -23,6 +23,11 @@ import numpy as np
 
 from prompter_common.camera import Intrinsics
 
+# the truth's range over the frame's own depth at the same pixel: on the agent's frames the
+# network's depth over the truth has 10th percentiles down to 0.42 and 90th up to 2.27 over the
+# distance bands (34 valid_seen episodes)
+RANGE_RATIO = (0.4, 2.5)
+
 
 @dataclass
 class Ray:
@@ -67,6 +72,22 @@ def miss(ray: Ray, p: np.ndarray) -> float:
     """Distance from ``p`` to the ray's line, m."""
     w = p - ray.origin
     return float(np.linalg.norm(w - (w @ ray.direction) * ray.direction))
+
+
+def segment_miss(ray: Ray, along: Ray, t0: float, t1: float, z_weight: float = 1.0,
+                 ahead: float = 0.2, within: float = math.inf) -> float:
+    """How near ``ray``, between ``ahead`` and ``within`` m in front of its camera, passes to the
+    stretch of ``along`` from ``t0`` to ``t1`` m, m; heights count ``z_weight`` as much (inf:
+    never there)."""
+    w = np.array([1.0, 1.0, z_weight])
+    ts = np.linspace(t0, max(t1, t0), 30)
+    pts = (along.origin + ts[:, None] * along.direction) * w
+    o, d = ray.origin * w, ray.direction * w
+    d = d / np.linalg.norm(d)
+    t = (pts - o) @ d
+    off = np.linalg.norm(pts - o - t[:, None] * d, axis=1)
+    there = (t > ahead) & (t <= within)
+    return float(off[there].min()) if there.any() else math.inf
 
 
 class Triangulator:
