@@ -136,3 +136,13 @@ def test_placements_alfreds_simulator_accepted_are_allowed_too():
 
 def test_laptop_opens_but_holds_nothing():
     assert "Laptop" in V.OPENABLE and "Laptop" not in V.RECEPTACLES
+
+
+def test_classes_english_calls_by_the_same_word():
+    assert V.same_word("Knife") == ("ButterKnife",) and V.same_word("ButterKnife") == ("Knife",)
+    assert set(V.same_word("SideTable")) == {"DiningTable", "CoffeeTable"}
+    assert V.same_word("FloorLamp") == ("DeskLamp",)
+    # a piece of an apple is not another sense of "slice", nor a sink's basin another sink;
+    # a watering can is no garbage can (an object, not a receptacle)
+    assert V.same_word("AppleSliced") == () and V.same_word("SinkBasin") == ()
+    assert V.same_word("GarbageCan") == () and V.same_word("Apple") == ()

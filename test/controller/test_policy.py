@@ -325,3 +325,22 @@ def test_a_wrong_put_with_no_depth_under_its_mask_still_asks_for_the_object_agai
     frame.depth = np.zeros_like(frame.depth)          # no valid depth: no points under the mask
     policy.feedback(put, True, "put Apple on CounterTop", frame, world)
     assert policy.subtask == ("Apple", "PickupObject") and policy.held is None
+
+
+@pytest.mark.parametrize("same_word", [True, False])
+def test_no_knife_anywhere_sends_the_robot_to_the_butter_knife_on_the_map(same_word):
+    # "Rinse the knife and put it in a drawer": the parser says Knife, the kitchen has only a
+    # butter knife. With the search exhausted, the rest of the plan asks for the butter knife,
+    # which the map holds, and the robot walks to it.
+    policy, frame = cabinet_in_view([("Knife", "PickupObject"), ("Drawer", "PutObject")], 1.0)
+    policy.p.same_word = same_word
+    frame.labels, frame.instances = {}, np.zeros_like(frame.instances)
+    world = view((-2.0, -2.0), shape=(80, 80))
+    world.layers["ButterKnife"] = np.zeros((80, 80), np.float32)
+    world.layers["ButterKnife"][40, 60] = 1.0                # 1 m ahead of the robot
+    d = policy.decide(frame, world)
+    if same_word:
+        assert policy.subtasks == [("ButterKnife", "PickupObject"), ("Drawer", "PutObject")]
+        assert d.action != "Stop" and d.planner == "map_lookup"
+    else:
+        assert d.action == "Stop" and policy.reason == "searched everywhere for Knife"

@@ -36,6 +36,7 @@ SWITCHES = {
     "triangulate": ("controller", "triangulate", ("on", "off")),
     "pieces_by_place": ("controller", "pieces_by_place", ("on", "off")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
+    "same_word": ("controller", "same_word", ("on", "off")),
     "floor_height": ("semantic_map", "floor_height", None),
     "floor_clearing": ("semantic_map", "floor_clearing", None),
     "obstacle_max_depth": ("semantic_map", "obstacle_max_depth", None),

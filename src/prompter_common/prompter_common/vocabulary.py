@@ -105,6 +105,18 @@ def natural_name(cls: str) -> str:
     return re.sub(r"(?<=[a-z])(?=[A-Z])", " ", cls).lower()
 
 
+def same_word(cls: str) -> Tuple[str, ...]:
+    """The other classes of ``cls``'s role (object or receptacle) that English names by the same
+    head noun: a butter knife is a knife, a side table a table, a desk lamp a lamp. What a person
+    calls "the knife" may be either, so an agent that finds no Knife may look for a ButterKnife.
+    Sliced pieces and a sink's basin are parts of one thing, not other senses of a word."""
+    if cls not in _KNOWN or "Sliced" in cls or cls.endswith("Basin"):
+        return ()
+    head, role = natural_name(cls).split()[-1], cls in PICKUPABLE
+    return tuple(c for c in OBJECTS if c != cls and "Sliced" not in c and not c.endswith("Basin")
+                 and (c in PICKUPABLE) == role and natural_name(c).split()[-1] == head)
+
+
 def preposition(receptacle: str) -> str:
     """'in' for containers one puts things into, 'on' for surfaces."""
     return "in" if receptacle in _IN else "on"

@@ -65,6 +65,9 @@ class ControllerNode(Node):
             explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
                                   "Send the search to the frontier with the collocation mass of the landmarks "
                                   "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",
+            same_word=choice(self, "same_word", "on", ("on", "off"),
+                             "With the target found nowhere, look for a class English calls by the same "
+                             "word (a butter knife for a knife, a side table for a table).") == "on",
             seed=declare(self, "seed", 0, "Seed of the search's random choices.", read_only=True))
         self.timeout = declare(self, "service_timeout", 10.0, "Seconds to wait for a service answer.")
         self.collocation_timeout = declare(self, "collocation_timeout", 300.0,

@@ -131,7 +131,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
-                         "triangulate, pieces_by_place, explore_unseen, floor_height, floor_clearing, "
+                         "triangulate, pieces_by_place, explore_unseen, same_word, floor_height, floor_clearing, "
                          "obstacle_max_depth, profile, language, instructions, vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
@@ -140,8 +140,8 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "reach_margin", "instance_ids", "triangulate", "pieces_by_place", *MAP_SWITCHES,
-                                   "profile", "language", "instructions", "vision"}
+                                   "same_word", "reach_margin", "instance_ids", "triangulate", "pieces_by_place",
+                                   *MAP_SWITCHES, "profile", "language", "instructions", "vision"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
         if sets.get("vision", "gt") not in ("gt", "learned"):
@@ -155,6 +155,7 @@ def main(argv=None) -> int:
     params = PolicyParams(search=sets.get("search", "llm"), reach=sets.get("reach", "corrected"),
                           interaction_offset=sets.get("interaction_offset", "on") == "on",
                           explore_unseen=sets.get("explore_unseen", "on") == "on",
+                          same_word=sets.get("same_word", "on") == "on",
                           reach_margin=float(sets.get("reach_margin", 0.0)),
                           triangulate=sets.get("triangulate", "off") == "on",
                           pieces_by_place=sets.get("pieces_by_place", "off") == "on",

@@ -62,6 +62,7 @@ class PolicyParams:
     triangulated_margin: float = 0.1          # reach_margin once the target is triangulated, m
     pieces_by_place: bool = False             # a sliced piece: any pickupable where the robot cut
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
+    same_word: bool = True                    # nowhere a Knife: look for what English also calls one
     seed: int = 0
     max_search_goals: int = 12                # then open containers
     min_mask_pixels: int = 10                 # an object deep in a basin shows 20-40 pixels
@@ -253,6 +254,7 @@ class Policy:
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
         self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
         self.looked_from: set = set()          # (x, y) where the robot looked around
+        self.senses_tried: set = set()         # classes searched for in place of one of the same word
         self.t = 0
         self.pending = ["RotateLeft"] * self.p.look_around  # look around once before anything else
         self.reason = ""
@@ -697,6 +699,9 @@ class Policy:
                     d = self._inspect_next(frame, world, cls)
                     if d is not None:
                         return d
+                    d = self._other_sense(frame, world, cls)
+                    if d is not None:
+                        return d
                     self.reason = f"searched everywhere for {cls}"
                     del self.subtasks[self.k:]
                     return Decision("Stop", planner="semantic_search", message=self.reason)
@@ -722,6 +727,19 @@ class Policy:
                 self.pending = ["RotateLeft"] * (self.p.look_around - 1)
                 return Decision("RotateLeft", planner="semantic_search", message=f"looking around for {cls}")
         return Decision("RotateLeft", planner="semantic_search", message=f"no search goal reachable from here for {cls}")
+
+    def _other_sense(self, frame, world, cls) -> Optional[Decision]:
+        """Nowhere a ``cls``: what the instruction asked for may be a class English calls by the
+        same word (a butter knife for "the knife", a side table for "the table"), so the rest of
+        the plan asks for that one instead, each class once, one the map holds first."""
+        left = [c for c in V.same_word(cls) if c not in self.senses_tried] if self.p.same_word else []
+        if not left:
+            return None
+        other = min(left, key=lambda c: self._known(world, c) is None)
+        self.senses_tried |= {cls, other}
+        self.subtasks[self.k:] = [(other if c == cls else c, a) for c, a in self.subtasks[self.k:]]
+        self._new_subtask()
+        return self.decide(frame, world)
 
     def _inspect_next(self, frame, world, cls) -> Optional[Decision]:
         """When the open is exhausted: look into the next receptacle that may hold ``cls`` (open it
