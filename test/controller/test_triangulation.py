@@ -129,3 +129,38 @@ def test_a_piece_named_after_something_else_is_picked_up_where_the_robot_cut(pie
     policy.pending = []                     # a lettuce elsewhere is not a piece
     elsewhere = policy.decide(frame_with("Lettuce", apple + [0.0, 0.5, 0.0]), world)
     assert elsewhere is None or elsewhere.action != "PickupObject"
+
+
+@pytest.mark.parametrize("put_alias", [False, True])
+def test_a_slice_put_in_a_microwave_is_known_by_what_the_network_saw_appear(put_alias):
+    """Heated in the microwave, an apple slice looks like a candle to the network: with
+    ``put_alias`` what appeared on the put's line of sight, and was not there before, is the
+    object to pick up again; a mug that was there all along is not."""
+    from prompter_common.profile import load_profile
+    policy = Policy(load_profile("alfred_agent"), PolicyParams(search="uniform", put_alias=put_alias))
+    policy.reset([("Microwave", "PutObject"), ("AppleSliced", "PickupObject"), ("CounterTop", "PutObject")])
+    policy.held = (None, "AppleSliced")
+    world = MapView(np.zeros((80, 80), bool), np.ones((80, 80), bool), {}, 0.05, (-1.0, -2.0))
+    oven, cam, rot = np.array([0.9, 0.0, 0.9]), np.array([0.0, 0.0, CAM_H]), optical_rotation(0.0, 30)
+    mug = oven + [0.0, 0.12, 0.0]
+
+    def frame_with(objects):
+        ids = np.zeros((INTR.height, INTR.width), np.int32)
+        depth = np.full(ids.shape, 3.0, np.float32)
+        for k, (label, point, half) in enumerate(objects, start=4):
+            mask = blob(point, cam, rot, half=half)
+            ids[mask], depth[mask] = k, (rot.T @ (point - cam))[2]
+        return Frame(depth, ids, {k: o[0] for k, o in enumerate(objects, start=4)}, cam, rot, INTR,
+                     (0.0, 0.0, 0.0), 30.0, stable_ids=False)
+
+    policy.pending = []
+    before = frame_with([("Microwave", oven, 25), ("Mug", mug, 6)])
+    d = policy.decide(before, world)
+    assert d.action == "PutObject"
+    policy.feedback(d, True, "put AppleSliced on Microwave", before, world)
+    policy.pending = []
+    d = policy.decide(frame_with([("Microwave", oven, 25), ("Mug", mug, 6), ("Candle", oven - [0, 0.03, 0], 5)]),
+                      world)
+    assert policy.stash.alias == ("Candle" if put_alias else None)
+    assert (d.action == "PickupObject") == put_alias
+    assert not put_alias or (d.mask == (blob(oven - [0, 0.03, 0], cam, rot, half=5))).all()

@@ -62,6 +62,9 @@ class ControllerNode(Node):
             pieces_by_place=choice(self, "pieces_by_place", "off", ("on", "off"),
                                    "Take any pickupable where the robot cut for the sliced piece (a detector "
                                    "that never saw one names it otherwise; vision:=learned sets on).") == "on",
+            put_alias=choice(self, "put_alias", "off", ("on", "off"),
+                             "Know an object put down for a later pickup also by the class the network gave "
+                             "what appeared where it went (vision:=learned sets on).") == "on",
             explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
                                   "Send the search to the frontier with the collocation mass of the landmarks "
                                   "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",

@@ -44,6 +44,7 @@ REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness o
 MIN_REACH = 0.3            # ... but never closer than this, m
 MISCAST_STRIKES = 2        # answers that the mask was another object's before a place is ruled out
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
+NEW_IOU = 0.3              # a mask after the put overlapping one before by less: something new there
 PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
 # the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
 # "opened Fridge", "switched DeskLamp on", "sliced Bread", "CloseObject: Box is already closed"
@@ -61,6 +62,7 @@ class PolicyParams:
     triangulate: bool = False                 # place the target by its rays over frames, not one frame's depth
     triangulated_margin: float = 0.1          # reach_margin once the target is triangulated, m
     pieces_by_place: bool = False             # a sliced piece: any pickupable where the robot cut
+    put_alias: bool = False                   # what was put down is what the network saw appear there
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     same_word: bool = True                    # nowhere a Knife: look for what English also calls one
     seed: int = 0
@@ -178,6 +180,7 @@ class Stash:
     sight: Optional[Ray] = None   # the put's aim (``Policy._aim``)
     shut: bool = False            # closed in by the robot: in no view until opened
     length: float = 0.0           # how far along it the put can have landed, m
+    alias: Optional[str] = None   # the class the network gave what appeared there (``put_alias``)
 
     @classmethod
     def around(cls, obj: str, instance: Optional[int], receptacle_points: np.ndarray,
@@ -200,8 +203,11 @@ class Stash:
         """Whether ``ray`` passes within STASH_MISS of the put's line of sight, in front of it.
         Heights count STASH_Z_WEIGHT as much: the object stands on a surface above or below the
         point aimed at (a toilet's tank above its bowl)."""
-        return self.sight is not None and segment_miss(
-            ray, self.sight, 0.2, max(self.length, 0.2), STASH_Z_WEIGHT) <= STASH_MISS
+        return self.sight is not None and self.miss(ray) <= STASH_MISS
+
+    def miss(self, ray: Ray) -> float:
+        """How far ``ray`` passes from the put's line of sight, m."""
+        return segment_miss(ray, self.sight, 0.2, max(self.length, 0.2), STASH_Z_WEIGHT)
 
 
 @dataclass
@@ -250,6 +256,7 @@ class Policy:
         self.held: Optional[Tuple[Optional[int], str]] = None   # (id if kept, class) of the object in hand
         self.last_act: Optional[Tuple[str, tuple, np.ndarray]] = None   # (class, pose, mask) of the last success
         self.put_back: Optional[Tuple[tuple, np.ndarray, str]] = None   # (pose, mask, class) of a wrong pickup
+        self.before_put: Optional[Tuple[tuple, np.ndarray, Dict[int, str]]] = None   # (pose, instances, labels)
         self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
         self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
@@ -269,6 +276,8 @@ class Policy:
             self.reason = self.reason or "all subtasks done"
             return None
         self.t += 1
+        if self.before_put is not None:
+            self._alias_put(frame)
         cls, action = self.subtask
         if self.put_back is not None:   # picked up something else: back where it came from, at once
             pose, mask, other = self.put_back
@@ -331,8 +340,11 @@ class Policy:
                 # what was acted on stays put, unless it was picked up
                 self.last_act = (self.subtask[0], _pose_key(frame), decision.mask) \
                     if self.subtask[1] != "PickupObject" else None
+                stash = self.stash
                 self._done(decision, pts, world, self._id(frame, decision.instance), self._aim(frame, decision.mask),
                            changed=success)
+                if self.stash is not stash and self.p.put_alias and not frame.stable_ids:
+                    self.before_put = (_pose_key(frame), frame.instances, dict(frame.labels))
                 return
             cls = self.subtask[0]
             self.failed_at.add((_pose_key(frame), decision.action))
@@ -505,7 +517,7 @@ class Policy:
                         or out is not None)
         ids = []
         for i, c in frame.labels.items():
-            if c != cls:
+            if c != cls and (stash is None or c != stash.alias):
                 continue
             key, m = self._id(frame, i), frame.instances == i
             pts = self._points(frame, m) if by_place else np.zeros((0, 3))
@@ -528,6 +540,28 @@ class Policy:
         if chosen is None or chosen[1].sum() < self.p.min_mask_pixels:
             return None
         return chosen
+
+    def _alias_put(self, frame):
+        """The first view after a stash put, from where it was made: the network may call what
+        the robot put down something else (a heated apple slice a candle, in a microwave); the
+        largest pickupable that appeared on the put's line of sight is its look, for the
+        re-pickup."""
+        pose, before, labels = self.before_put
+        self.before_put = None
+        if self.stash is None or pose != _pose_key(frame) or self.stash.sight is None:
+            return
+        new = {}
+        for i, c in frame.labels.items():
+            if c not in V.PICKUPABLE:
+                continue
+            m = frame.instances == i
+            if any(labels[j] == c and _iou(m, before == j) >= NEW_IOU for j in labels):
+                continue   # there before the put
+            ray = mask_ray(m, frame.intrinsics, frame.camera_position, frame.camera_rotation)
+            if ray is not None and self.stash.seen_along(ray):
+                new[c] = max(new.get(c, 0), int(m.sum()))
+        if new:   # the largest: a mask flickering on the receptacle is small
+            self.stash.alias = max(new, key=new.get)
 
     def _pieces_in_view(self, frame) -> List[int]:
         """The instance of any pickupable class whose ray passes nearest where the robot cut, if
@@ -905,3 +939,8 @@ def _can_hold(receptacle: str, cls: str) -> bool:
         return V.can_place(cls, receptacle)
     except V.UnknownClassError:
         return False
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    inter = int(np.count_nonzero(a & b))
+    return inter / max(int(np.count_nonzero(a | b)), 1)
