@@ -22,7 +22,7 @@ def test_learned_vision_brings_the_controller_and_map_settings_it_needs_unless_t
     data = node_parameters(None, parse_sets(["vision=learned"]))
     ctl = data["/controller"]["ros__parameters"]
     assert ctl == {"instance_ids": "per_frame", "reach_margin": 0.5, "triangulate": "on", "pieces_by_place": "on",
-                   "put_alias": "on"}
+                   "put_alias": "on", "see_through": "on"}
     assert data["/semantic_map"]["ros__parameters"] == {"floor_height": 0.25, "floor_clearing": 1.0,
                                                          "obstacle_max_depth": 2.0}
     own = parse_sets(["reach_margin=0.2", "vision=learned"])

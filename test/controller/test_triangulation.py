@@ -164,3 +164,30 @@ def test_a_slice_put_in_a_microwave_is_known_by_what_the_network_saw_appear(put_
     assert policy.stash.alias == ("Candle" if put_alias else None)
     assert (d.action == "PickupObject") == put_alias
     assert not put_alias or (d.mask == (blob(oven - [0, 0.03, 0], cam, rot, half=5))).all()
+
+
+@pytest.mark.parametrize("see_through", [False, True])
+def test_obstacles_drawn_by_depth_read_too_near_do_not_wall_off_a_triangulated_target(see_through):
+    """A microwave 2.5 m off whose depth reads half its range: the map holds a wall across the
+    room where that depth put the counter. Once its rays place the microwave, ``see_through``
+    clears the line of sight, and the robot walks to a pose within reach that the wall ruled out."""
+    from prompter_common.profile import load_profile
+    policy = Policy(load_profile("alfred_agent"), PolicyParams(search="uniform", triangulate=True,
+                                                               see_through=see_through))
+    policy.reset([("Microwave", "OpenObject")])
+    wall = np.zeros((80, 80), bool)
+    wall[:, 40:46] = True                       # x from 1.0 to 1.3 m, the whole width
+    world = MapView(wall, np.ones((80, 80), bool), {}, 0.05, (-1.0, -2.0))
+    oven, rot = np.array([2.2, 0.9, 1.0]), optical_rotation(0.35, 15)
+    for x in (0.0, 0.25, 0.5):
+        cam = np.array([x, 0.0, CAM_H])
+        mask = blob(oven, cam, rot, half=8)
+        depth = np.full(mask.shape, 0.5 * (rot.T @ (oven - cam))[2], np.float32)
+        frame = Frame(depth, mask.astype(np.int32) * 3, {3: "Microwave"}, cam, rot, INTR, (x, 0.0, 0.35), 15.0,
+                      stable_ids=False)
+        policy.pending = []
+        d = policy.decide(frame, world)
+    assert policy.triangulated
+    # the wall, inflated by the robot's radius, kept it short of 0.8 m: no pose within reach
+    walks = d.action == "MoveAhead" and d.planner == "local_adjustment" and d.path[-1][0] > 0.8
+    assert walks == see_through

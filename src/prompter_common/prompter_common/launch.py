@@ -36,6 +36,7 @@ SWITCHES = {
     "triangulate": ("controller", "triangulate", ("on", "off")),
     "pieces_by_place": ("controller", "pieces_by_place", ("on", "off")),
     "put_alias": ("controller", "put_alias", ("on", "off")),
+    "see_through": ("controller", "see_through", ("on", "off")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
     "same_word": ("controller", "same_word", ("on", "off")),
     "floor_height": ("semantic_map", "floor_height", None),
@@ -65,13 +66,15 @@ class SwitchError(ValueError):
 # reach unless the target's rays over several frames place it (triangulate: near objects read
 # up to 1.7 times too far), takes for a sliced piece whatever pickupable lies where it cut
 # (the network never saw one), knows an object it put down by what the network called what
-# appeared there (a heated slice looks like a candle), and the map counts as floor what lies less than 0.25 m above it
-# (the floor read 3% too near at 3 m lies 5 cm above it: an obstacle in a 5 cm floor band),
+# appeared there (a heated slice looks like a candle), takes no obstacle to lie on the line of
+# sight to a target its rays have placed (depth that read it at half its range drew them), and
+# the map counts as floor what lies less than 0.25 m above it (the floor read 3% too near at
+# 3 m lies 5 cm above it: an obstacle in a 5 cm floor band),
 # lets the floor seen in a cell again clear it, and takes obstacles from points read nearer
 # than 2 m only (without the last two, 74% of the free cells of an episode's map were obstacles)
 IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "triangulate": "on",
-                                   "pieces_by_place": "on", "put_alias": "on", "floor_height": "0.25",
-                                   "floor_clearing": "1.0", "obstacle_max_depth": "2.0"}}
+                                   "pieces_by_place": "on", "put_alias": "on", "see_through": "on",
+                                   "floor_height": "0.25", "floor_clearing": "1.0", "obstacle_max_depth": "2.0"}}
 
 
 def parse_sets(items: List[str]) -> Dict[str, str]:

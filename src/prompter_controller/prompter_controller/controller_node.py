@@ -65,6 +65,9 @@ class ControllerNode(Node):
             put_alias=choice(self, "put_alias", "off", ("on", "off"),
                              "Know an object put down for a later pickup also by the class the network gave "
                              "what appeared where it went (vision:=learned sets on).") == "on",
+            see_through=choice(self, "see_through", "off", ("on", "off"),
+                               "Clear the map's obstacles on the line of sight to a triangulated target, to "
+                               "0.6 m short of it (vision:=learned sets on).") == "on",
             explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
                                   "Send the search to the frontier with the collocation mass of the landmarks "
                                   "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",

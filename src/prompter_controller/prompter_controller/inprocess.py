@@ -131,8 +131,9 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=None)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
-                         "triangulate, pieces_by_place, put_alias, explore_unseen, same_word, floor_height, floor_clearing, "
-                         "obstacle_max_depth, profile, language, instructions, vision (gt or learned)")
+                         "triangulate, pieces_by_place, put_alias, see_through, explore_unseen, same_word, "
+                         "floor_height, floor_clearing, obstacle_max_depth, profile, language, instructions, "
+                         "vision (gt or learned)")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
@@ -141,7 +142,7 @@ def main(argv=None) -> int:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
                                    "same_word", "reach_margin", "instance_ids", "triangulate", "pieces_by_place",
-                                   "put_alias", *MAP_SWITCHES, "profile", "language", "instructions", "vision"}
+                                   "put_alias", "see_through", *MAP_SWITCHES, "profile", "language", "instructions", "vision"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
         if sets.get("vision", "gt") not in ("gt", "learned"):
@@ -160,6 +161,7 @@ def main(argv=None) -> int:
                           triangulate=sets.get("triangulate", "off") == "on",
                           pieces_by_place=sets.get("pieces_by_place", "off") == "on",
                           put_alias=sets.get("put_alias", "off") == "on",
+                          see_through=sets.get("see_through", "off") == "on",
                           inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
     collocation = default_collocation() if params.search == "llm" else None
     parser = None

@@ -44,6 +44,7 @@ REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness o
 MIN_REACH = 0.3            # ... but never closer than this, m
 MISCAST_STRIKES = 2        # answers that the mask was another object's before a place is ruled out
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
+SEE_THROUGH_SHORT = 0.6    # the line of sight to a placed target is clear to this short of it (a counter's depth), m
 NEW_IOU = 0.3              # a mask after the put overlapping one before by less: something new there
 PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
 # the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
@@ -63,6 +64,7 @@ class PolicyParams:
     triangulated_margin: float = 0.1          # reach_margin once the target is triangulated, m
     pieces_by_place: bool = False             # a sliced piece: any pickupable where the robot cut
     put_alias: bool = False                   # what was put down is what the network saw appear there
+    see_through: bool = False                 # no obstacle on the line of sight to a triangulated target
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     same_word: bool = True                    # nowhere a Knife: look for what English also calls one
     seed: int = 0
@@ -235,6 +237,7 @@ class Policy:
         self.rng = np.random.default_rng(self.p.seed)
         self.res = resolution
         self.collisions, self.searched = Overlay(resolution), Overlay(resolution)
+        self.seen_through = Overlay(resolution)   # cells a line of sight to a placed target crossed
         self.forgotten: Dict[str, Overlay] = {}   # class -> cells where it is known not to be
         self.excluded: Dict[str, Overlay] = {}    # class -> where receptacles refused an object (full)
         self.full = InstanceMemory()              # ... and those receptacles
@@ -284,12 +287,14 @@ class Policy:
             self.put_back = None
             if pose == _pose_key(frame):
                 return Decision("PutObject", mask=mask, planner=PUT_BACK, message=f"putting the {other} back")
-        obstacles = world.obstacles | self.collisions.window(world)
-        traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         self._watch_for_loops(frame, world, cls)
         chosen = self._target_in_view(frame, world, cls, action)
         if chosen is not None:
             chosen = (*chosen, self._target_points(frame, cls, chosen[1]))     # (instance, mask, map points)
+            if self.triangulated and self.p.see_through:
+                self._see_through(frame, world)
+        obstacles = self._obstacles(world)
+        traversable = ~NAV.inflate(obstacles, self.radius, world.resolution)
         if chosen is None:
             d = self._act_again(frame, cls, action)
             if d is not None:
@@ -804,8 +809,32 @@ class Policy:
             self.place = Place(c, self._cells_to_points(world, blob), self.profile.arm.reach, "map")
             return Decision("RotateLeft", planner="semantic_search", message=f"opening a {c} to look for the {cls}")
         self.place = Place(cls, self._cells_to_points(world, blob), self.p.inspect_reach_m, "inspect")
-        return self._visit(frame, world, ~NAV.inflate(world.obstacles | self.collisions.window(world), self.radius,
-                                                      world.resolution), self.place)
+        return self._visit(frame, world, ~NAV.inflate(self._obstacles(world), self.radius, world.resolution),
+                           self.place)
+
+    def _obstacles(self, world) -> np.ndarray:
+        """The map's obstacles, less what a line of sight crossed, plus where the robot hit something."""
+        return (world.obstacles & ~self.seen_through.window(world)) | self.collisions.window(world)
+
+    def _see_through(self, frame, world):
+        """The target's rays cross far beyond where one frame's depth put it (a microwave read at
+        half its range): the obstacles the map drew from that depth between the robot and the
+        target are not there, or the target would not show. A corridor as wide as the robot along
+        the line of sight, to SEE_THROUGH_SHORT short of the target, is cleared of them; where
+        something was there after all, the robot's collisions mark it again."""
+        p = self.rays.estimate()
+        cam = np.asarray(frame.camera_position[:2], float)
+        d = p[:2] - cam
+        length = float(np.hypot(*d))
+        if length <= SEE_THROUGH_SHORT:
+            return
+        ts = np.linspace(0.0, 1.0 - SEE_THROUGH_SHORT / length, max(2, int(length / world.resolution) * 2))
+        line = np.zeros(world.obstacles.shape, bool)
+        rc = world.grid.cells(cam + ts[:, None] * d)
+        ok = (rc[:, 0] >= 0) & (rc[:, 0] < line.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < line.shape[1])
+        line[rc[ok, 0], rc[ok, 1]] = True
+        k = 2 * int(math.ceil(2 * self.radius / world.resolution)) + 1   # still traversable once inflated
+        self.seen_through.add(world, cv2.dilate(line.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool))
 
     def _blob_distance(self, frame, world, blob) -> float:
         r0, c0 = world.grid.cell(frame.pose[0], frame.pose[1])
