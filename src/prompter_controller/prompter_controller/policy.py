@@ -44,7 +44,7 @@ REACH_SHORTFALL = 0.3      # after "out of reach", ask this much more nearness o
 MIN_REACH = 0.3            # ... but never closer than this, m
 MISCAST_STRIKES = 2        # answers that the mask was another object's before a place is ruled out
 PIECE_MISS = 0.15          # a piece's ray passes this near where the robot cut, m
-SEE_THROUGH_SHORT = 0.6    # the line of sight to a placed target is clear to this short of it (a counter's depth), m
+SEE_THROUGH_SHORT = 0.6    # a line of sight to a triangulated target is clear to this short of it (a counter), m
 NEW_IOU = 0.3              # a mask after the put overlapping one before by less: something new there
 PUT_BACK = "put back"      # the planner of the put that undoes a wrong pickup
 # the simulator's answers name the class acted on: "picked up Apple", "put Apple on CounterTop",
@@ -819,9 +819,10 @@ class Policy:
     def _see_through(self, frame, world):
         """The target's rays cross far beyond where one frame's depth put it (a microwave read at
         half its range): the obstacles the map drew from that depth between the robot and the
-        target are not there, or the target would not show. A corridor as wide as the robot along
-        the line of sight, to SEE_THROUGH_SHORT short of the target, is cleared of them; where
-        something was there after all, the robot's collisions mark it again."""
+        target are not there, or the target would not show. A corridor along the line of sight,
+        twice the robot's radius wide on each side, to SEE_THROUGH_SHORT short of the target, is
+        cleared of them; where something was there after all, the robot's collisions mark it
+        again."""
         p = self.rays.estimate()
         cam = np.asarray(frame.camera_position[:2], float)
         d = p[:2] - cam
