@@ -65,6 +65,27 @@ def test_a_small_object_that_loses_the_argmax_narrowly_is_found_with_the_boost()
     assert abs(spoon_label[0][1] - 0.35) < 1e-5               # scored by its own probability
 
 
+def test_the_fast_path_from_channels_last_logits_finds_the_same_instances():
+    # what the Perceiver runs (weighted argmax on logits, softmax at object pixels only, laid
+    # out channels-last as the network gives it) against the reference on the softmax
+    g = torch.Generator().manual_seed(3)
+    blobs = torch.zeros(len(M.CLASSES), 40, 40)
+    for c in torch.randint(1, len(M.CLASSES), (12,), generator=g).tolist():
+        y, x = torch.randint(0, 32, (2,), generator=g).tolist()
+        blobs[c, y:y + 8, x:x + 8] += 6.0
+    logits = (blobs + torch.randn(blobs.shape, generator=g))[None].contiguous(memory_format=torch.channels_last)[0]
+    boundary = np.zeros((40, 40), bool)
+    boundary[:, 20] = True
+    weight = np.where(M.SMALL, M.SMALL_BOOST, 1.0).astype(np.float32)
+    ref_inst, ref_labels = M.instances_from(torch.softmax(logits, 0).numpy(), boundary, min_score=0.3,
+                                            class_weight=weight)
+    cls, own = M.weighted_argmax(logits, torch.from_numpy(np.log(weight)))
+    inst, labels = M.regions(cls, own, boundary, min_score=0.3)
+    assert len(ref_labels) > 3 and np.array_equal(inst, ref_inst)
+    assert [(i, c) for i, c, _ in labels] == [(i, c) for i, c, _ in ref_labels]
+    assert np.allclose([s for *_, s in labels], [s for *_, s in ref_labels], atol=1e-5)
+
+
 def test_average_precision_ranks_by_score():
     assert average_precision([(0.9, True), (0.8, True)], 2) == 1.0
     assert average_precision([(0.9, False), (0.8, True)], 1) == 0.5

@@ -106,20 +106,47 @@ def instances_from(probs: np.ndarray, boundary: np.ndarray, min_area: int = MIN_
     ``class_weight``, (C,)), cut along boundaries, and of a small class also what the cut left
     of it; scored by their mean probability."""
     cls = (probs if class_weight is None else probs * np.asarray(class_weight, probs.dtype)[:, None, None]).argmax(0)
+    own = np.take_along_axis(probs, cls[None], 0)[0]
+    return regions(cls, own, boundary, min_area, min_score)
+
+
+def weighted_argmax(logits: torch.Tensor, log_weight: torch.Tensor) -> Tuple[np.ndarray, np.ndarray]:
+    """Each pixel's class (argmax of the softmax times the class weights) and that class's
+    softmax probability (h, w), from logits (C, h, w). The softmax is taken at the pixels of an
+    object only, since the "nothing" class needs no score: a third of the time of a full one."""
+    cls = (logits + log_weight.view(-1, 1, 1)).argmax(0).reshape(-1)
+    flat = logits.permute(1, 2, 0).reshape(-1, logits.shape[0])  # a view when channels-last
+    own = torch.zeros(cls.numel())
+    at = torch.nonzero(cls).squeeze(1)
+    if at.numel():
+        own[at] = torch.softmax(flat[at], 1).gather(1, cls[at, None])[:, 0]
+    h, w = logits.shape[1:]
+    return cls.reshape(h, w).numpy(), own.reshape(h, w).numpy()
+
+
+def regions(cls: np.ndarray, own: np.ndarray, boundary: np.ndarray, min_area: int = MIN_AREA,
+            min_score: float = 0.0) -> Tuple[np.ndarray, List[Tuple[int, str, float]]]:
+    """:func:`instances_from` given each pixel's class and its probability (h, w)."""
     inst = np.zeros(cls.shape, np.int32)
     labels: List[Tuple[int, str, float]] = []
 
     def add_regions(mask: np.ndarray, c: int):
-        n, comp = cv2.connectedComponents(mask.astype(np.uint8), connectivity=4)
+        # labelled within the mask's bounding box: most classes fill a small part of the frame
+        ys, xs = np.flatnonzero(mask.any(1)), np.flatnonzero(mask.any(0))
+        if ys.size == 0:
+            return
+        box = np.s_[ys[0]:ys[-1] + 1, xs[0]:xs[-1] + 1]
+        n, comp, stats, _ = cv2.connectedComponentsWithStats(mask[box].astype(np.uint8), connectivity=4)
+        area = stats[:, cv2.CC_STAT_AREA]
+        score = np.bincount(comp.ravel(), weights=own[box].ravel(), minlength=n) / np.maximum(area, 1)
+        ids = np.zeros(n, np.int32)
         for k in range(1, n):
-            sel = comp == k
-            if int(sel.sum()) < min_area:
+            if area[k] < min_area or score[k] < min_score:
                 continue
-            score = float(probs[c][sel].mean())
-            if score < min_score:
-                continue
-            inst[sel] = len(labels) + 1
-            labels.append((len(labels) + 1, CLASSES[c], score))
+            ids[k] = len(labels) + 1
+            labels.append((len(labels) + 1, CLASSES[c], float(score[k])))
+        new = ids[comp]
+        np.copyto(inst[box], new, where=new > 0)
 
     present = [c for c in np.unique(cls) if c != 0]
     for c in present:
@@ -150,7 +177,11 @@ class Perceiver:
         self.net, self.info = load(path or default_weights())
         self.min_score = min_score
         self.class_weight = np.where(SMALL, float(small_boost), 1.0).astype(np.float32)
+        self.log_weight = torch.from_numpy(np.log(self.class_weight))
         self.height, self.intrinsics = profile.camera.height, Intrinsics.from_profile(profile)
+        # channels-last lets oneDNN pick its faster convolution kernels: a fifth less time per
+        # frame on this machine's CPU, the same output (docs/results/perception.md, speed)
+        self.net = self.net.to(memory_format=torch.channels_last)
 
     @torch.no_grad()
     def __call__(self, rgb: np.ndarray, rotation: np.ndarray):
@@ -161,13 +192,12 @@ class Perceiver:
             raise ValueError(f"a {w}x{h} image from a {self.intrinsics.width}x{self.intrinsics.height} camera")
         x = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float()
         prior = torch.from_numpy(floor_prior(rotation, self.height, self.intrinsics))[None]
-        out = self.net(x, prior)
+        out = self.net(x.contiguous(memory_format=torch.channels_last), prior)
         depth = torch.exp(out["log_depth"][:, None]).clamp(NEAR, FAR)
         depth = F.interpolate(depth, size=(h, w), mode="bilinear", align_corners=False)[0, 0].numpy()
-        probs = torch.softmax(out["logits"][0], 0).numpy()
+        cls, own = weighted_argmax(out["logits"][0], self.log_weight)
         boundary = (out["boundary"][0] > 0).numpy()
-        inst, labels = instances_from(probs, boundary, min_score=self.min_score,
-                                      class_weight=self.class_weight)
+        inst, labels = regions(cls, own, boundary, min_score=self.min_score)
         inst = cv2.resize(inst, (w, h), interpolation=cv2.INTER_NEAREST)
         return depth.astype(np.float32), inst, labels
 
