@@ -17,6 +17,7 @@ import sys
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 from prompter_interfaces.msg import InstanceLabels, SemanticMap
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -135,8 +136,12 @@ class SemanticMapNode(Node):
         for name, grid in zip(names, grids):
             pub = self.pub_layers.get(name)
             if pub is None:  # one topic per class, created when the class is first seen
+                # without rclpy's QoS-event handlers: the executor walks every handler of every
+                # publisher on each message it takes, and 40 class layers made that most of this
+                # node's time (docs/results/perception.md, speed)
                 pub = self.pub_layers[name] = self.create_publisher(
-                    OccupancyGrid, f"semantic_map/layers/{name}", LATCHED)
+                    OccupancyGrid, f"semantic_map/layers/{name}", LATCHED,
+                    event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
             pub.publish(grid)
 
     def on_reset(self, _request, response):
