@@ -2,7 +2,9 @@
 Context per test, executors that are shut down and joined in teardown; a scratch LLM cache."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 import threading
 
@@ -13,10 +15,16 @@ import pytest
 # cross), discovery on this machine only, logs somewhere writable.
 os.environ["ROS_DOMAIN_ID"] = str(os.environ.get("PROMPTER_TEST_DOMAIN") or 20 + os.getpid() % 80)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="prompter-ros-log-"))
+_SCRATCH = []
+if "ROS_LOG_DIR" not in os.environ:
+    os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="prompter-ros-log-")
+    _SCRATCH.append(os.environ["ROS_LOG_DIR"])
 # scores a test computes go to a scratch cache, not the user's ~/.cache/prompter_llm (the
 # shipped warm cache is still read: it lives in the package)
 os.environ["PROMPTER_LLM_CACHE"] = tempfile.mkdtemp(prefix="prompter-llm-cache-")
+_SCRATCH.append(os.environ["PROMPTER_LLM_CACHE"])
+# and none of it outlives the run (each run left two directories in /tmp)
+atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _SCRATCH])
 
 import rclpy  # noqa: E402
 from prompter_common.node_support import QueueOnceExecutor  # noqa: E402
