@@ -143,6 +143,26 @@ def test_after_out_of_reach_the_robot_comes_closer_instead_of_trying_again():
     assert second.action != "OpenObject" and second.planner == "local_adjustment"
 
 
+@pytest.mark.parametrize("try_where_blocked", [True, False])
+def test_blocked_on_the_way_to_a_target_in_reach_the_robot_acts_from_there(try_where_blocked):
+    # The cabinet looks 1.2 m away: inside the arm's 1.5 m, outside the 1.0 m the learned-depth
+    # margin asks for, so the robot walks nearer, and is stopped (by the counter the target
+    # stands on, most often). Where it stands is as near as it gets: it acts from there.
+    from prompter_controller.policy import Decision
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject")], 1.2)
+    policy.p = PolicyParams(search="uniform", reach_margin=0.5, try_where_blocked=try_where_blocked)
+    world = view((-4.0, -4.0), shape=(160, 160))
+    assert policy.decide(frame, world).action != "OpenObject"
+    policy.feedback(Decision("MoveAhead", planner="local_adjustment"), R.BLOCKED, frame, world)
+    after = policy.decide(frame, world)
+    assert (after.action == "OpenObject") == try_where_blocked
+    # a move blocked while searching says nothing about the target's reach
+    policy, frame = cabinet_in_view([("Cabinet", "OpenObject")], 1.2)
+    policy.p = PolicyParams(search="uniform", reach_margin=0.5, try_where_blocked=try_where_blocked)
+    policy.feedback(Decision("MoveAhead", planner="semantic_search"), R.BLOCKED, frame, world)
+    assert policy.decide(frame, world).action != "OpenObject"
+
+
 def test_a_walk_towards_a_target_goes_on_when_the_target_leaves_view():
     # No pose within reach is known (a margin for depth errors leaves too narrow a band), so the
     # robot walks towards the target; the walk's first turn may lose the target from view.  It

@@ -41,6 +41,7 @@ SWITCHES = {
     "see_through": ("controller", "see_through", ("on", "off")),
     "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
     "same_word": ("controller", "same_word", ("on", "off")),
+    "try_where_blocked": ("controller", "try_where_blocked", ("on", "off")),
     "floor_height": ("semantic_map", "floor_height", None),
     "floor_clearing": ("semantic_map", "floor_clearing", None),
     "obstacle_max_depth": ("semantic_map", "obstacle_max_depth", None),

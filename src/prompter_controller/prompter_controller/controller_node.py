@@ -75,6 +75,9 @@ class ControllerNode(Node):
             same_word=choice(self, "same_word", "on", ("on", "off"),
                              "With the target found nowhere, look for a class English calls by the same "
                              "word (a butter knife for a knife, a side table for a table).") == "on",
+            try_where_blocked=choice(self, "try_where_blocked", "on", ("on", "off"),
+                                     "Blocked on the way to a target in view: act from there if the target "
+                                     "is within the arm's whole reach (no reach_margin).") == "on",
             seed=declare(self, "seed", 0, "Seed of the search's random choices.", read_only=True))
         self.timeout = declare(self, "service_timeout", 10.0, "Seconds to wait for a service answer.")
         self.collocation_timeout = declare(self, "collocation_timeout", 300.0,

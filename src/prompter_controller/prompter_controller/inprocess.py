@@ -141,8 +141,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
                          "triangulate, pieces_by_place, put_alias, see_through, explore_unseen, same_word, "
-                         "floor_height, floor_clearing, obstacle_max_depth, profile, language, instructions, "
-                         "vision (gt or learned), depth")
+                         "try_where_blocked, floor_height, floor_clearing, obstacle_max_depth, profile, language, "
+                         "instructions, vision (gt or learned), depth")
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
@@ -150,7 +150,8 @@ def main(argv=None) -> int:
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "same_word", "reach_margin", "instance_ids", "triangulate", "pieces_by_place",
+                                   "same_word", "try_where_blocked", "reach_margin", "instance_ids", "triangulate",
+                                   "pieces_by_place",
                                    "put_alias", "see_through", *MAP_SWITCHES, "profile", "language", "instructions",
                                    "vision", "depth", "depth_sensor"}
         if unsupported:
@@ -174,6 +175,7 @@ def main(argv=None) -> int:
                           interaction_offset=sets.get("interaction_offset", "on") == "on",
                           explore_unseen=sets.get("explore_unseen", "on") == "on",
                           same_word=sets.get("same_word", "on") == "on",
+                          try_where_blocked=sets.get("try_where_blocked", "on") == "on",
                           reach_margin=float(sets.get("reach_margin", 0.0)),
                           triangulate=sets.get("triangulate", "off") == "on",
                           pieces_by_place=sets.get("pieces_by_place", "off") == "on",

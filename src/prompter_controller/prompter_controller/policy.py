@@ -69,6 +69,7 @@ class PolicyParams:
     see_through: bool = False                 # no obstacle on the line of sight to a triangulated target
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     same_word: bool = True                    # nowhere a Knife: look for what English also calls one
+    try_where_blocked: bool = True            # blocked nearing a target in view: act if in the arm's reach
     seed: int = 0
     max_search_goals: int = 12                # then open containers
     min_mask_pixels: int = 10                 # an object deep in a basin shows 20-40 pixels
@@ -260,6 +261,7 @@ class Policy:
         self.before_put: Optional[Tuple[tuple, np.ndarray, Dict[int, str]]] = None   # (pose, instances, labels)
         self.ignored = InstanceMemory()        # instance -> step until which it is set aside
         self.visits: Dict[tuple, int] = {}     # poses of this subtask, for loop detection
+        self.bumped: Optional[tuple] = None    # pose where a move towards an interaction was blocked
         self.failed_at: set = set()            # (pose, action) of this subtask's failed interactions
         self.looked_from: set = set()          # (x, y) where the robot looked around
         self.senses_tried: set = set()         # classes searched for in place of one of the same word
@@ -336,6 +338,8 @@ class Policy:
                                         self.profile.base.step, self.profile.base.radius)
             self.collisions.add(world, cells)
             self.pending = []
+            if decision.planner == "local_adjustment":
+                self.bumped = _pose_key(frame)
         elif decision.planner == PUT_BACK:
             self._put_back_answer(code, frame)
         elif decision.mask is not None:
@@ -498,7 +502,7 @@ class Policy:
     def _new_subtask(self):
         self.retries, self.offset_extra, self.reach_short, self.goal = 0, 0.0, 0.0, None
         self.search_goals, self.place, self.stand, self.pending = 0, None, None, []
-        self.visits, self.failed_at = {}, set()
+        self.visits, self.failed_at, self.bumped = {}, set(), None
 
     def _drop_probe(self):
         del self.subtasks[self.probe]
@@ -597,6 +601,11 @@ class Policy:
         margin = self.p.triangulated_margin if self.triangulated else self.p.reach_margin
         reach = max(MIN_REACH, self.profile.arm.reach - margin - self.reach_short)
         again = (_pose_key(frame), action) in self.failed_at   # the same call from here would fail the same way
+        if self.p.try_where_blocked and self.bumped == _pose_key(frame):
+            # blocked on the way to the standing pose, with the target in view: what stopped the
+            # robot is most often the furniture the target stands on, so this is as near as it
+            # gets; the arm's whole reach, not the margin kept for learned depth, decides
+            reach = max(reach, self.profile.arm.reach - self.reach_short)
         if dist <= reach and gap >= near and not again:
             return Decision(action, mask=mask, instance=instance, planner="local_adjustment",
                             message=f"{cls} at {dist:.2f} m")

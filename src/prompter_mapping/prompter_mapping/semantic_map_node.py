@@ -4,7 +4,9 @@ Pairs perception depth, instances, labels and the camera pose by their shared he
 (message_filters is not in the wheels; a small stamp-keyed buffer does the same), updates the
 map, and publishes one consistent snapshot per frame, stamped with the frame's stamp so the
 controller can wait for the map of the frame it acted on.  Published grids cover only the
-explored window, so publishing costs what was explored, not the map's allocated size.
+explored window, so publishing costs what was explored, not the map's allocated size.  The
+same grids also go out one per topic (``semantic_map/obstacles``, ``semantic_map/layers/<class>``)
+for viewers, but only while a topic has a subscriber: a viewer that joins gets the next frame's.
 Reset the map before resetting the sim's episode: the first frame of the episode then lands
 in the fresh map.
 """
@@ -142,7 +144,8 @@ class SemanticMapNode(Node):
                 pub = self.pub_layers[name] = self.create_publisher(
                     OccupancyGrid, f"semantic_map/layers/{name}", LATCHED,
                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-            pub.publish(grid)
+            if pub.get_subscription_count() > 0:   # a layer nobody views is not serialised
+                pub.publish(grid)
 
     def on_reset(self, _request, response):
         self.core.reset()
