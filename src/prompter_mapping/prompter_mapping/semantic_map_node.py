@@ -139,8 +139,8 @@ class SemanticMapNode(Node):
             pub = self.pub_layers.get(name)
             if pub is None:  # one topic per class, created when the class is first seen
                 # without rclpy's QoS-event handlers: the executor walks every handler of every
-                # publisher on each message it takes, and 40 class layers made that most of this
-                # node's time (docs/results/perception.md, speed)
+                # publisher on each message it takes, and 40 class layers made that a quarter of
+                # this node's time (docs/results/perception.md, "Speed")
                 pub = self.pub_layers[name] = self.create_publisher(
                     OccupancyGrid, f"semantic_map/layers/{name}", LATCHED,
                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))

@@ -179,8 +179,8 @@ class Perceiver:
         self.class_weight = np.where(SMALL, float(small_boost), 1.0).astype(np.float32)
         self.log_weight = torch.from_numpy(np.log(self.class_weight))
         self.height, self.intrinsics = profile.camera.height, Intrinsics.from_profile(profile)
-        # channels-last lets oneDNN pick its faster convolution kernels: a fifth less time per
-        # frame on this machine's CPU, the same output (docs/results/perception.md, speed)
+        # channels-last lets oneDNN pick its faster convolution kernels on this CPU: the same
+        # output in less time (docs/results/perception.md, "Speed")
         self.net = self.net.to(memory_format=torch.channels_last)
 
     @torch.no_grad()
