@@ -151,8 +151,8 @@ def main(argv=None) -> int:
         sets = parse_sets(a.set)
         unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
                                    "same_word", "try_where_blocked", "reach_margin", "instance_ids", "triangulate",
-                                   "pieces_by_place",
-                                   "put_alias", "see_through", *MAP_SWITCHES, "profile", "language", "instructions",
+                                   "pieces_by_place", "put_alias", "see_through", *MAP_SWITCHES, "profile", "language",
+                                   "instructions",
                                    "vision", "depth", "depth_sensor"}
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
