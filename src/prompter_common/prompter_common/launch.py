@@ -129,6 +129,14 @@ def node_parameters(params_file: Optional[str], sets: Dict[str, str], extra: Dic
     return data
 
 
+def _tail(log: Path, chars: int = 6000) -> str:
+    """The end of a node's log: after a kill, the stacks it printed (a CI run keeps no files)."""
+    try:
+        return log.read_text(errors="replace")[-chars:]
+    except OSError as e:
+        return f"(unreadable: {e})"
+
+
 def _stop_with_parent():
     """In the child, before exec: SIGTERM when the process that started the graph dies (Linux
     prctl PR_SET_PDEATHSIG), so a runner killed outright (a test timeout, kill -9) leaves no
@@ -253,8 +261,9 @@ class Graph:
                 time.sleep(0.5)
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+                log = self.log_dir / (name + '.log')
                 print(f"[graph] {name} did not stop within {timeout:.0f} s of SIGTERM; killed "
-                      f"(its stacks are in {self.log_dir / (name + '.log')})", file=sys.stderr)
+                      f"(its stacks are in {log}); its log ends:\n{_tail(log)}", file=sys.stderr)
         if self.log_dir != Path(self.dir):  # logs asked for elsewhere: the scratch dir can go
             shutil.rmtree(self.dir, ignore_errors=True)
 

@@ -11,7 +11,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Callable
+from typing import Callable, NoReturn
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -96,11 +96,25 @@ class QueueOnceExecutor(MultiThreadedExecutor):
         super().__init__(num_threads=num_threads, **kwargs)
         self._queued = set()
         self._queued_lock = threading.Lock()
+        self._running = 0
+        self._idle = threading.Condition()
 
     def _run(self, task):
         with self._queued_lock:
             self._queued.discard(task)
-        task()
+        with self._idle:
+            self._running += 1
+        try:
+            task()
+        finally:
+            with self._idle:
+                self._running -= 1
+                self._idle.notify_all()
+
+    def wait_idle(self, timeout_sec: float) -> bool:
+        """Wait until no task runs in a worker; False when one still runs after ``timeout_sec``."""
+        with self._idle:
+            return self._idle.wait_for(lambda: self._running == 0, timeout_sec)
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         try:
@@ -158,8 +172,9 @@ POLL_S = 0.2   # how often the spin loop looks at the stop flag
 GRACE_S = 5.0  # how long a callback still running at the stop may hold up the process's exit
 
 
-def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> int:
-    """Run one node until SIGINT / SIGTERM or shutdown; exit code 2 on a configuration error.
+def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoReturn:
+    """Run one node until SIGINT / SIGTERM or shutdown, then exit the process: code 0, or 2 on
+    a configuration error.
 
     The node handles the signals itself and spins with a short timeout instead of leaving them
     to rclpy: with rclpy's handlers, 2 of 72 node stops (two graphs at a time) left the executor
@@ -196,12 +211,15 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> int:
     finally:
         if executor is not None:
             executor.shutdown(timeout_sec=0)
+            # a callback still running (a long action, a model forward pass) may finish, up to
+            # the grace; past it, it is cut off with the process
+            executor.wait_idle(GRACE_S)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    # The executor's worker threads are joined at exit, so a callback still running (a long
-    # action, a model forward pass) would keep the process alive; past the grace it is cut off.
-    watchdog = threading.Timer(GRACE_S, lambda: (sys.stderr.flush(), os._exit(code)))
-    watchdog.daemon = True
-    watchdog.start()
-    return code
+    # The node is shut down. The interpreter's finalization that would follow only frees
+    # memory, yet takes 1.5-4 s in the parser's process (torch's modules), all of it with the
+    # GIL held, so no watchdog thread could cut a hang there short: leave without it.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
