@@ -35,14 +35,11 @@ import numpy as np
 from prompter_common.vocabulary import preposition
 
 from . import prompt as PR
+from .scorer import default_cache_dir
 
 NULL = "something"             # the target-free completion of the pmi normalisation
 NORMALISATIONS = ("sum", "mean", "pmi")
 WARM_DIR = Path(__file__).parent / "data" / "cache"
-
-
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("PROMPTER_LLM_CACHE", Path.home() / ".cache" / "prompter_llm"))
 
 
 @dataclass(frozen=True)

@@ -73,10 +73,14 @@ def fingerprint(model: str) -> str:
     return h.hexdigest()
 
 
+def default_cache_dir() -> Path:
+    """Where computed scores and converted models are kept ($PROMPTER_LLM_CACHE)."""
+    return Path(os.environ.get("PROMPTER_LLM_CACHE", Path.home() / ".cache" / "prompter_llm"))
+
+
 def converted_copy(gguf_path: str) -> Path:
     """Where a GGUF model's de-quantised copy is kept: beside the score cache, keyed by the
     file's contents ($PROMPTER_LLM_CACHE/models/<sha256[:16]>)."""
-    from .collocation import default_cache_dir
     return default_cache_dir() / "models" / fingerprint(gguf_path)[:16]
 
 

@@ -20,16 +20,13 @@ from typing import List, Optional
 from prompter_common import vocabulary as V
 
 from . import tasks
+from .errors import EpisodeError
 from .world import house, procedural
 from .world.scene import Scene
 
 SOURCES = ("procedural", "alfred")
 SETS = {"procedural": ("rooms", "houses"), "alfred": ("train", "valid_seen", "valid_unseen")}
 KINDS = {"rooms": "room", "houses": "house"}
-
-
-class EpisodeError(ValueError):
-    """An episode id that names no episode; the message says what was expected."""
 
 
 @lru_cache(maxsize=32)

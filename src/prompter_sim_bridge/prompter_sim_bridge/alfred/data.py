@@ -15,7 +15,7 @@ from typing import Dict, List, NamedTuple, Set, Tuple
 
 import numpy as np
 
-from .. import episodes
+from ..errors import EpisodeError
 from .frames import GRID, cell, thor_to_map
 
 # Key paths every traj_data.json must have (dots descend into dicts).
@@ -28,8 +28,7 @@ REQUIRED = (
 
 
 def error(msg: str) -> Exception:
-    # Looked up at call time: episodes.py may import this package while it is itself importing.
-    return episodes.EpisodeError(msg)
+    return EpisodeError(msg)
 
 
 def parse_episode_id(episode_id: str) -> Tuple[str, int]:
@@ -123,7 +122,7 @@ class AlfredRoot:
         for path in sorted((self.root / "json_2.1.0").glob(f"*/*-{number}/*/traj_data.json")):
             try:
                 traj = self.traj(path)
-            except episodes.EpisodeError:
+            except EpisodeError:
                 continue                      # a broken neighbour must not break this episode
             if traj["scene"]["floor_plan"] != name:
                 continue
