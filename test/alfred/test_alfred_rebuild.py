@@ -132,7 +132,7 @@ def test_what_the_expert_picks_up_is_in_its_view():
 def test_a_filler_beside_free_floor_stands_back_as_far_as_the_grid_allows():
     """A blocked cell beside free floor is kept from ALFRED's agent (0.20 m) but looks free to a
     planner that inflates by 0.10 m; the filler itself stays clear of every free cell."""
-    from prompter_sim_bridge.alfred import rebuild as R
+    from prompter_sim_bridge.alfred import shell as R
     free = {(i, j) for i in range(3) for j in range(3)}          # a 0.75 m square of free floor
     side = R.FILLER[0]
     x, y = R._post(free, 3, 1, side, (), R.FILLER[1])             # the cell just right of it

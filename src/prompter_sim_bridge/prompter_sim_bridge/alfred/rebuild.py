@@ -9,7 +9,7 @@ back until it keeps a robot radius clear of every free cell (the expert walked t
 expert's own actions are measurements too: its doors swing clear of where it stood (doors.py)
 and what it touched was in its view (sightlines.py).  Floor that ALFRED cannot reach and no
 receptacle covers gets a low visible filler, so the house blocks every robot where ALFRED's
-blocked it; beside free floor the filler stands back as far as the grid allows (see _post).  Ids are ALFRED's own objectIds, so a plan's ids name scene ids directly.
+blocked it; beside free floor the filler stands back as far as the grid allows (shell.py).  Ids are ALFRED's own objectIds, so a plan's ids name scene ids directly.
 """
 from __future__ import annotations
 
@@ -23,14 +23,11 @@ import numpy as np
 from prompter_common import vocabulary as V
 
 from ..world import builder, placement
-from ..world.scene import AgentStart, Episode, Receptacle, Room, Scene, SceneObject, Wall
+from ..world.scene import AgentStart, Episode, Receptacle, Scene, SceneObject
 from . import doors, frames, sightlines
 from .data import AlfredRoot, FloorPlan, error, parse_id
+from .shell import CLEAR, shell
 
-CLEAR = 0.205              # free cell centre -> furniture, m: the alfred_agent radius plus a hair
-FILLER = (0.10, 0.50)      # filler column: side, height (m); 0.1 side keeps a free neighbour touching-clear
-POST_SHIFT = 0.20          # a filler beside free floor stands this far beyond its blocked cell, m (see _post)
-MARGIN = 0.6               # walls stand this far outside everything we know of, m
 SINK_DEPTH = 0.12          # an empty sink's basin below the counter top, m
 SINK_MAX = 0.15            # the deepest a sink's floor lies below its rim, m
 SLAB = 0.05                # thickness of a surface that has drawers or cabinets under it, m
@@ -79,11 +76,6 @@ def object_id(cls: str, pos: dict) -> str:
     return f"{cls}|{f(pos['x'])}|{f(pos['y'])}|{f(pos['z'])}"
 
 
-def room_type(floor_plan: str) -> str:
-    n = int(floor_plan.replace("FloorPlan", "") or 0)
-    return {0: "Kitchen", 2: "LivingRoom", 3: "Bedroom", 4: "Bathroom"}.get(n // 100, "Kitchen")
-
-
 def rebuild(root: AlfredRoot, task: str, repeat_idx: int, episode_id: str = "") -> Scene:
     path = root.traj_path(task)
     traj = root.traj(path)
@@ -105,7 +97,7 @@ def rebuild(root: AlfredRoot, task: str, repeat_idx: int, episode_id: str = "") 
     lines = sightlines.clear(recs, objects, traj)
     _rest(objects, items, recs, free)
     sightlines.open_up(recs, objects, traj)
-    walls, rooms = _shell(fp, free, recs, objects + lamps, traj["scene"]["floor_plan"], lines)
+    walls, rooms = shell(fp, free, recs, objects + lamps, traj["scene"]["floor_plan"], lines)
     _initial_states(traj, recs, objects + lamps)
     init = traj["scene"]["init_action"]
     ax, ay, _ = frames.thor_to_map(init["x"], 0.0, init["z"])
@@ -444,78 +436,6 @@ def _push_clear(o: SceneObject, free) -> None:
             return
         ux, uy = (o.x - free[k, 0], o.y - free[k, 1]) / max(d[k], 1e-6) if d[k] > 1e-6 else (1.0, 0.0)
         o.x, o.y = float(free[k, 0] + ux * need), float(free[k, 1] + uy * need)
-
-
-def _shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[List[Wall], List[Room]]:
-    """Walls around everything known, and a filler on every blocked cell no receptacle covers."""
-    pts = [tuple(q) for q in free] + [(r.x, r.y) for r in recs] + [(o.x, o.y) for o in objects]
-    xs, ys = [q[0] for q in pts], [q[1] for q in pts]
-    x0, y0 = min(xs) - MARGIN, min(ys) - MARGIN
-    x1, y1 = max(xs) + MARGIN, max(ys) + MARGIN
-    walls = [Wall(x0, y0, x1, y0), Wall(x1, y0, x1, y1), Wall(x1, y1, x0, y1), Wall(x0, y1, x0, y0)]
-    covered = [_footprint(r) for r in recs]
-    side, height = FILLER
-    g = frames.GRID
-    posts = []
-    for j in range(math.ceil(y0 / g), math.floor(y1 / g) + 1):
-        for i in range(math.ceil(x0 / g), math.floor(x1 / g) + 2):
-            x, y = i * g, j * g
-            if (i, j) in fp.free or not (x < x1 - side and y0 + side < y < y1 - side) \
-                    or any(a - 0.05 <= x <= b + 0.05 and c - 0.05 <= y <= d + 0.05 for a, c, b, d in covered):
-                continue
-            post = _post(fp.free, i, j, side, lines, height)
-            if post is not None:
-                posts.append(post)
-    walls += _runs(posts, side, height)
-    room = Room("room", room_type(floor_plan), [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-    return walls, [room]
-
-
-def _post(free_cells, i: int, j: int, side: float, lines, height):
-    """Where the filler of blocked cell (i, j) stands.  ALFRED's grid proves only that something lies
-    within the agent's radius of the blocked cell and beyond it from every free one; beside free
-    floor the filler stands as far back as that allows (POST_SHIFT, away from the free cells), so a
-    planner that underestimates the body (a 0.10 m inflation) sees the blocked cell free and bumps,
-    as in THOR, while any robot of ALFRED's agent's size or more is still kept off it."""
-    g = frames.GRID
-    near = [(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di or dj) and (i + di, j + dj) in free_cells]
-    ux = -sum(di / math.hypot(di, dj) for di, dj in near)
-    uy = -sum(dj / math.hypot(di, dj) for di, dj in near)
-    norm = math.hypot(ux, uy)
-    shifts = (POST_SHIFT, 0.15, 0.10, 0.05, 0.0) if norm > 0.3 else (0.0,)
-    around = [((i + di) * g, (j + dj) * g) for di in range(-2, 3) for dj in range(-2, 3) if (i + di, j + dj) in free_cells]
-    for d in shifts:
-        x = i * g + (d * ux / norm if d else 0.0)
-        y = j * g + (d * uy / norm if d else 0.0)
-        if d and any(_box_gap(x, y, side, fx, fy) < CLEAR for fx, fy in around):
-            continue
-        if not sightlines.blocks(lines, x, y, side, height):
-            return round(x, 4), round(y, 4)
-    return None
-
-
-def _box_gap(x, y, side, px, py) -> float:
-    """Distance from point (px, py) to the square of side ``side`` centred at (x, y)."""
-    return math.hypot(max(abs(px - x) - side / 2, 0.0), max(abs(py - y) - side / 2, 0.0))
-
-
-def _runs(posts, side: float, height: float) -> List[Wall]:
-    """Posts on one line of y one grid step apart become one wall (fewer bodies to draw)."""
-    walls, g = [], frames.GRID
-    by_y = {}
-    for x, y in posts:
-        by_y.setdefault(y, []).append(x)
-    for y, row in sorted(by_y.items()):
-        row.sort()
-        start = prev = row[0]
-        for x in row[1:] + [None]:
-            if x is not None and x - prev <= g + 1e-6:
-                prev = x
-                continue
-            walls.append(Wall(start, y, prev + 1e-4, y, height=height, thickness=side))
-            if x is not None:
-                start = prev = x
-    return walls
 
 
 def _footprint(r: Receptacle):
