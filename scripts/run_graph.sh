@@ -20,8 +20,9 @@ done
 [ -f "$params" ] || { echo "run_graph: no parameter file $params" >&2; exit 2; }
 prompter-profile-check "$profile" >/dev/null || exit 2
 
-NODES=("prompter_sim_bridge sim_bridge" "prompter_perception language" "prompter_perception vision"
-       "prompter_mapping semantic_map" "prompter_llm collocation" "prompter_controller controller")
+# "PKG EXE" of every node, as prompter_common/launch.py lists them (the one list of the graph)
+mapfile -t NODES < <("$VENV/bin/python" -c "from prompter_common.launch import NODES; print(*(f'{p} {e}' for p, e in NODES), sep='\n')")
+[ ${#NODES[@]} -gt 0 ] || { echo "run_graph: no node list (run scripts/setup.sh)" >&2; exit 2; }
 declare -A PIDS=()
 
 stop_all() {

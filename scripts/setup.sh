@@ -8,9 +8,7 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 VENV="$ROOT/.venv"
 STAMPS="$VENV/.prompter-stamps"
-PY_PACKAGES=(prompter_common prompter_sim_bridge prompter_perception prompter_mapping prompter_llm prompter_controller)
-NODE_MODULES=(prompter_sim_bridge.sim_bridge_node prompter_perception.language_node prompter_perception.vision_node
-              prompter_mapping.semantic_map_node prompter_llm.collocation_node prompter_controller.controller_node)
+PY_PACKAGES=(prompter_common prompter_sim_bridge prompter_perception prompter_mapping prompter_llm prompter_controller prompter_eval)
 
 say() { echo "[setup] $*"; }
 fail() { echo "[setup] FAILED: $*" >&2; exit 1; }
@@ -75,23 +73,27 @@ if ! up_to_date interfaces "$h"; then
 fi
 
 # 4. the python packages, non-editable so their package.xml and ament index marker are installed
-h=$(inputs_hash "${PY_PACKAGES[@]/#/src/}" robot_profiles)
+h=$(inputs_hash "${PY_PACKAGES[@]/#/src/}" robot_profiles config scripts/setup.sh)
 if ! up_to_date packages "$h"; then
   say "installing ${PY_PACKAGES[*]}"
-  "${PIP[@]}" install -q --no-deps --no-build-isolation --force-reinstall "${PY_PACKAGES[@]/#/$ROOT/src/}"
+  # uninstalled first, all of them: a console script that moved to another package would
+  # otherwise be removed again by its old package's uninstall, after the new one wrote it
+  "${PIP[@]}" uninstall -q -y "${PY_PACKAGES[@]}" 2>/dev/null || true
+  "${PIP[@]}" install -q --no-deps --no-build-isolation "${PY_PACKAGES[@]/#/$ROOT/src/}"
   # pip leaves setuptools' build dirs in the source tree
   for pkg in "${PY_PACKAGES[@]}"; do rm -rf "$ROOT/src/$pkg/build" "$ROOT/src/$pkg/$pkg.egg-info"; done
   stamp packages "$h"
 fi
 
 # 5. every node module imports, and every package is in the ament index
-AMENT_PREFIX_PATH="$VENV" ROS_LOG_DIR="${ROS_LOG_DIR:-/tmp/prompter_ros_log}" "$VENV/bin/python" - "${NODE_MODULES[@]}" <<'EOF'
-import importlib, sys
+AMENT_PREFIX_PATH="$VENV" ROS_LOG_DIR="${ROS_LOG_DIR:-/tmp/prompter_ros_log}" "$VENV/bin/python" - <<'EOF'
+import importlib
 from ament_index_python.packages import get_package_share_directory
-for module in sys.argv[1:]:
-    importlib.import_module(module)
-    get_package_share_directory(module.split(".")[0])
+from prompter_common.launch import NODES   # the one list of the graph's nodes
+for pkg, exe in NODES:
+    importlib.import_module(f"{pkg}.{exe}_node")
+    get_package_share_directory(pkg)
 get_package_share_directory("prompter_interfaces")
 import prompter_interfaces.msg, prompter_interfaces.srv, prompter_interfaces.action  # noqa: E401,F401
-print(f"[setup] ok: {len(sys.argv) - 1} node modules import, packages indexed")
+print(f"[setup] ok: {len(NODES)} node modules import, packages indexed")
 EOF

@@ -27,7 +27,7 @@ _SCRATCH.append(os.environ["PROMPTER_LLM_CACHE"])
 atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _SCRATCH])
 
 import rclpy  # noqa: E402
-from prompter_common.node_support import QueueOnceExecutor  # noqa: E402
+from prompter_common.ros.node_support import QueueOnceExecutor  # noqa: E402
 
 
 @pytest.fixture

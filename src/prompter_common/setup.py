@@ -14,6 +14,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         # the shipped robot profiles, so a profile can be named from anywhere
         ('share/' + package_name + '/robot_profiles', sorted(glob('../../robot_profiles/*.yaml'))),
+        # the graph's parameters: the switches' defaults and overlays (switches.py reads them)
+        ('share/' + package_name + '/config', sorted(glob('../../config/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -24,7 +26,7 @@ setup(
     entry_points={
         'console_scripts': [
             'prompter-profile-check = prompter_common.profile_check:main',
-            'prompter-wait-nodes = prompter_common.wait_nodes:main',
+            'prompter-wait-nodes = prompter_common.ros.wait_nodes:main',
         ],
     },
 )

@@ -10,9 +10,6 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>prompter_common</exec_depend>
   <exec_depend>prompter_interfaces</exec_depend>
-  <exec_depend>prompter_sim_bridge</exec_depend>  <!-- the benchmark: episode sets, metrics, failure modes -->
-  <exec_depend>prompter_llm</exec_depend>  <!-- the in-process runner asks the collocation core -->
-  <exec_depend>prompter_perception</exec_depend>  <!-- and the learned instruction parser -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -20,14 +20,6 @@ setup(
     entry_points={
         'console_scripts': [
             'controller = prompter_controller.controller_node:main',
-            'prompter-plan-bench = prompter_controller.plan_bench:main',
-            'prompter-run-episode = prompter_controller.run_episode:main',
-            'prompter-benchmark = prompter_controller.benchmark:main',
-            'prompter-benchmark-compare = prompter_controller.compare:main',
-            'prompter-inprocess = prompter_controller.inprocess:main',
-            'prompter-vision-map = prompter_controller.vision_map:main',
-            'prompter-depth-frame = prompter_controller.depth_frame:main',
-            'prompter-map-agreement = prompter_controller.map_agreement:main',
         ],
     },
 )

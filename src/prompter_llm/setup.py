@@ -21,7 +21,6 @@ setup(
         'console_scripts': [
             'collocation = prompter_llm.collocation_node:main',
             'prompter-collocation-matrix = prompter_llm.matrix:main',
-            'prompter-collocation-analysis = prompter_llm.analysis:main',
         ],
     },
 )

@@ -20,7 +20,6 @@ setup(
     entry_points={
         'console_scripts': [
             'semantic_map = prompter_mapping.semantic_map_node:main',
-            'prompter-map-bench = prompter_mapping.bench:main',
         ],
     },
 )

@@ -6,7 +6,7 @@ import pytest
 
 from prompter_common.camera import (Intrinsics, depth_to_points, optical_rotation, quaternion_to_rotation,
                                     quaternion_to_yaw, rotation_to_quaternion, yaw_to_quaternion)
-from prompter_common.conversions import ImageError, camera_info, from_image, intrinsics_from_camera_info, to_image
+from prompter_common.ros.conversions import ImageError, camera_info, from_image, intrinsics_from_camera_info, to_image
 
 
 @pytest.mark.parametrize("encoding,array", [

@@ -32,10 +32,10 @@ def test_learned_vision_brings_the_controller_and_map_settings_it_needs_unless_t
 
 @pytest.mark.parametrize("item,why", [
     ("search", "expected key=value"), ("speed=3", "unknown switch"), ("search=greedy", "expected one of"),
-    ("inflation_radius=-1", "metres >= 0"), ("inflation_radius=wide", "metres >= 0"),
+    ("inflation_radius=-1", "metres from 0 to 10"), ("inflation_radius=wide", "metres from 0 to 10"),
     ("noise_strength=1.5", "from 0 to 1"), ("vision=stereo", "expected one of"),
     ("reach_margin=2", "metres from 0 to 1"), ("instance_ids=sometimes", "expected one of"),
-    ("floor_height=2", "from 0 to 1"), ("floor_clearing=-1", "ratio >= 0"), ("obstacle_max_depth=0", "0.1 to 20"),
+    ("floor_height=2", "from 0 to 1"), ("floor_clearing=-1", "ratio from 0 to 100"), ("obstacle_max_depth=0", "0.1 to 20"),
     ("depth=learned", "needs vision=learned"), ("depth=lidar", "expected one of"),
 ])
 def test_bad_switches_are_named(item, why):

@@ -11,7 +11,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from std_msgs.msg import String
 
-from prompter_common.node_support import QueueOnceExecutor
+from prompter_common.ros.node_support import QueueOnceExecutor
 
 
 def _spin_while_the_worker_is_busy(context, executor_class, spins: int = 300):
@@ -76,7 +76,7 @@ def test_a_node_still_loading_stops_at_once_on_sigterm():
     import subprocess
     import sys
     code = ("import time\n"
-            "from prompter_common.node_support import main_for\n"
+            "from prompter_common.ros.node_support import main_for\n"
             "print('loading', flush=True)\n"
             "raise SystemExit(main_for(lambda: time.sleep(60)))\n")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)

@@ -63,7 +63,7 @@ def test_affordances():
     assert {"Microwave", "Faucet"} <= set(V.TOGGLEABLE)  # heat and clean need them switched on
     assert "Apple" in V.SLICEABLE and "Knife" not in V.SLICEABLE
     assert set(V.MOVABLE_RECEPTACLES) == {"Bowl", "Box", "Cup", "Mug", "Plate", "Pan", "Pot"}
-    # the sim's state rules (DESIGN 5) only work if each affordance has its appliance
+    # the sim's state rules (docs/design.md §4) only work if each affordance has its appliance
     assert all(V.can_place(o, "Microwave") for o in V.HEATABLE)
     assert all(V.can_place(o, "Fridge") for o in V.COOLABLE)
     assert all(V.can_place(o, "SinkBasin") for o in V.CLEANABLE)

@@ -6,8 +6,8 @@ import pytest
 import rclpy
 
 from prompter_common.launch import Graph, node_parameters, parse_sets
-from prompter_common.node_support import QueueOnceExecutor
-from prompter_controller.run_episode import episode_line, run_episode
+from prompter_common.ros.node_support import QueueOnceExecutor
+from prompter_eval.run_episode import episode_line, run_episode
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

@@ -9,11 +9,11 @@ from rclpy.parameter import Parameter
 
 from prompter_common.action_result import ActionResult
 from prompter_common.launch import node_parameters, parse_sets
-from prompter_common.node_support import LATCHED
+from prompter_common.ros.node_support import LATCHED
 from prompter_common.profile import INTERACTION_ACTIONS
 from prompter_controller.controller_node import ControllerNode
 from prompter_controller.policy import Policy
-from prompter_controller.run_episode import run_episode
+from prompter_eval.run_episode import run_episode
 from prompter_mapping.semantic_map_node import SemanticMapNode
 from prompter_perception.language_node import LanguageNode
 from prompter_perception.vision_node import VisionNode

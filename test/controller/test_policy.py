@@ -80,7 +80,7 @@ def test_receptacles_to_look_into_follow_the_given_classes():
 def test_policy_switches_still_build():
     from prompter_common.profile import load_profile
     prof = load_profile("alfred_agent")
-    from prompter_controller.inprocess import default_collocation
+    from prompter_eval.inprocess import default_collocation
     for params in (PolicyParams(search="random"), PolicyParams(reach="raw", interaction_offset=False),
                    PolicyParams(inflation_radius=0.1)):
         Policy(prof, params, default_collocation()).reset([("Apple", "PickupObject")])
@@ -94,7 +94,7 @@ def test_policy_switches_still_build():
                                  "procedural/room/pick_heat_then_place_in_recep/6"])
 def test_re_pickup_episodes_succeed(eid):
     from prompter_common.profile import load_profile
-    from prompter_controller.inprocess import run
+    from prompter_eval.inprocess import run
     from prompter_sim_bridge.episodes import ProceduralSource
     rec = run(ProceduralSource().load(eid), load_profile("alfred_agent"), PolicyParams(), max_steps=400)
     assert rec["success"], rec
@@ -121,7 +121,7 @@ def test_a_search_goal_the_robot_cannot_approach_is_ruled_out_not_circled():
     # at once and the sink is found within a few dozen steps.
     from helpers import SHARED
     from prompter_common.profile import load_profile
-    from prompter_controller.inprocess import run
+    from prompter_eval.inprocess import run
     from prompter_sim_bridge.alfred.source import AlfredSource
     if not (SHARED / "alfred" / "json_2.1.0").is_dir():
         pytest.skip("no ALFRED data")

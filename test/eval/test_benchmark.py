@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from prompter_controller import benchmark, compare
+from prompter_eval import benchmark, compare
 
 IDS = ["procedural/room/pick_and_place_simple/1", "procedural/room/look_at_obj_in_light/0"]
 
@@ -123,7 +123,7 @@ def test_interrupted_then_resumed_has_every_episode_exactly_once(tmp_path):
     import time
     ids = tmp_path / "ids.txt"
     ids.write_text("\n".join(IDS + ["procedural/room/pick_and_place_simple/0"]) + "\n")
-    cmd = [sys.executable, "-m", "prompter_controller.benchmark", "--ids", str(ids), "--out", str(tmp_path / "out"),
+    cmd = [sys.executable, "-m", "prompter_eval.benchmark", "--ids", str(ids), "--out", str(tmp_path / "out"),
            "--domain-base", os.environ["ROS_DOMAIN_ID"]]
     # started the way a script backgrounds it (SIGINT ignored): a plain kill still stops it cleanly
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from prompter_common import vocabulary as V
-from prompter_llm.analysis import analyse, auc, kl, top_landmarks
+from prompter_eval.collocation_analysis import analyse, auc, kl, top_landmarks
 
 
 def allowed_matrix(targets, landmarks):

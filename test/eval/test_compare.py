@@ -2,7 +2,7 @@
 over different episode sets."""
 import json
 
-from prompter_controller import compare
+from prompter_eval import compare
 from prompter_sim_bridge import metrics
 
 

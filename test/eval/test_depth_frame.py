@@ -1,7 +1,7 @@
 """prompter-depth-frame: one frame's depth three ways, with the error each makes."""
 import re
 
-from prompter_controller.depth_frame import main
+from prompter_eval.depth_frame import main
 
 
 def test_the_depth_camera_errs_far_less_than_the_network_and_has_holes(tmp_path, capsys):

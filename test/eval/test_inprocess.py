@@ -1,8 +1,8 @@
 """prompter-inprocess: the same episodes through the cores without DDS, the benchmark's line."""
 import json
 
-from prompter_controller.compare import load
-from prompter_controller.inprocess import main
+from prompter_eval.compare import load
+from prompter_eval.inprocess import main
 
 
 def test_episodes_in_process_print_the_benchmark_line_and_write_a_comparable_run(tmp_path, capsys):

@@ -1,5 +1,5 @@
 """prompter-map-agreement: the network depth's maps against the simulator depth's, cell by cell."""
-from prompter_controller.map_agreement import main
+from prompter_eval.map_agreement import main
 
 
 def test_the_learned_options_cut_false_obstacles_and_the_near_cut_alone_adds_none(capsys):

@@ -1,7 +1,7 @@
 """prompter-map-bench runs on real simulator frames and prints its summary line."""
 import re
 
-from prompter_mapping import bench
+from prompter_eval import map_bench as bench
 
 
 def test_bench_prints_both_sizes(capsys):

@@ -1,5 +1,5 @@
 """prompter-vision-map: the look-around maps from the simulator's depth and the network's."""
-from prompter_controller.vision_map import main
+from prompter_eval.vision_map import main
 
 
 def test_the_picture_compares_the_maps_and_the_learned_options_free_floor(tmp_path, capsys):

@@ -16,7 +16,7 @@ from prompter_interfaces.srv import GetCollocation
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from prompter_common.node_support import GRACE_S
+from prompter_common.ros.node_support import GRACE_S
 from prompter_common.vocabulary import PICKUPABLE, RECEPTACLES
 from prompter_llm.collocation_node import CollocationNode
 

@@ -12,8 +12,8 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from prompter_common.conversions import to_image
-from prompter_common.node_support import FRAMES, LATCHED
+from prompter_common.ros.conversions import to_image
+from prompter_common.ros.node_support import FRAMES, LATCHED
 from prompter_common.vocabulary import RECEPTACLES
 from prompter_mapping.semantic_map_node import SemanticMapNode
 from prompter_perception.vision_node import VisionNode

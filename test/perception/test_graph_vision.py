@@ -7,8 +7,8 @@ from prompter_interfaces.srv import ExecuteAction, ResetEpisode
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
-from prompter_common.conversions import from_image
-from prompter_common.node_support import FRAMES
+from prompter_common.ros.conversions import from_image
+from prompter_common.ros.node_support import FRAMES
 from prompter_perception.vision_node import VisionNode
 from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
 

@@ -11,7 +11,7 @@ from helpers import REPO
 pytestmark = pytest.mark.slow
 VENV = Path(sys.prefix)
 PACKAGES = ["prompter_interfaces", "prompter_common", "prompter_sim_bridge", "prompter_perception",
-            "prompter_mapping", "prompter_llm", "prompter_controller"]
+            "prompter_mapping", "prompter_llm", "prompter_controller", "prompter_eval"]
 
 
 @pytest.mark.timeout(600)
@@ -22,6 +22,7 @@ def test_colcon_builds_every_package_and_installs_ros2_run_layout(tmp_path):
     ws = tmp_path / "ws"
     shutil.copytree(REPO / "src", ws / "src", ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     shutil.copytree(REPO / "robot_profiles", ws / "robot_profiles")
+    shutil.copytree(REPO / "config", ws / "config")
     env = dict(os.environ, AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV),
                PATH=f"{VENV / 'bin'}:{os.environ['PATH']}", COLCON_HOME=str(tmp_path / "colcon_home"))
     proc = subprocess.run(
@@ -36,10 +37,11 @@ def test_colcon_builds_every_package_and_installs_ros2_run_layout(tmp_path):
     # what `ros2 run PKG EXE` and get_package_share_directory look for
     for pkg, exes in {"prompter_sim_bridge": ["sim_bridge"], "prompter_perception": ["language", "vision"],
                       "prompter_mapping": ["semantic_map"], "prompter_llm": ["collocation"],
-                      "prompter_controller": ["controller"]}.items():
+                      "prompter_controller": ["controller"], "prompter_eval": ["prompter-benchmark", "prompter-inprocess"]}.items():
         for exe in exes:
             assert (install / pkg / "lib" / pkg / exe).is_file(), f"{pkg}/{exe} missing"
     for pkg in PACKAGES:
         assert (install / pkg / "share" / "ament_index" / "resource_index" / "packages" / pkg).exists()
         assert (install / pkg / "share" / pkg / "package.xml").exists()
     assert (install / "prompter_common" / "share" / "prompter_common" / "robot_profiles" / "alfred_agent.yaml").exists()
+    assert (install / "prompter_common" / "share" / "prompter_common" / "config" / "learned_vision.yaml").exists()

@@ -8,7 +8,7 @@ from helpers import wait_for
 from prompter_interfaces.action import FollowInstruction
 from rclpy.action import ActionClient, ActionServer
 
-from prompter_common.node_support import LockedActionClient
+from prompter_common.ros.node_support import LockedActionClient
 
 pytestmark = pytest.mark.graph
 

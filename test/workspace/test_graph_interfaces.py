@@ -9,8 +9,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
 from prompter_common import vocabulary as V
-from prompter_common.conversions import from_image, to_image
-from prompter_common.node_support import FRAMES, LATCHED, LockedActionClient
+from prompter_common.ros.conversions import from_image, to_image
+from prompter_common.ros.node_support import FRAMES, LATCHED, LockedActionClient
 from prompter_controller.controller_node import ControllerNode
 from prompter_llm.collocation_node import CollocationNode
 from prompter_perception.vision_node import VisionNode

@@ -13,8 +13,8 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Trigger
 
 from prompter_common.camera import quaternion_to_yaw
-from prompter_common.conversions import from_image, to_image
-from prompter_common.node_support import FRAMES, LATCHED
+from prompter_common.ros.conversions import from_image, to_image
+from prompter_common.ros.node_support import FRAMES, LATCHED
 from prompter_perception.language_node import LanguageNode
 from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
 

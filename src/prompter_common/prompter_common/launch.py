@@ -1,7 +1,7 @@
 """Start the whole graph as separate processes and stop it again (the runner and the benchmark
 use this; ``scripts/run_graph.sh`` is the shell equivalent for people).
 
-Run-level switches (DESIGN section 6) are mapped onto the nodes' parameters here, in one
+Run-level switches (docs/design.md §11) are mapped onto the nodes' parameters here, in one
 place, so every command that runs episodes accepts the same ``--set key=value`` names.
 """
 from __future__ import annotations
@@ -18,68 +18,15 @@ from typing import Dict, List, Optional
 
 import yaml
 
+from .switches import IMPLIES, SWITCHES  # noqa: F401  (IMPLIES: read from here by the runners)
+
 NODES = (("prompter_sim_bridge", "sim_bridge"), ("prompter_perception", "language"),
          ("prompter_perception", "vision"), ("prompter_mapping", "semantic_map"),
          ("prompter_llm", "collocation"), ("prompter_controller", "controller"))
 
-# switch -> (node that reads it, parameter name, allowed values or None for free values)
-SWITCHES = {
-    "vision": ("vision", "mode", ("gt", "noisy", "learned")),
-    "noise_strength": ("vision", "noise_strength", None),
-    "depth": ("vision", "depth", ("learned", "sensor", "gt")),
-    "depth_sensor": ("sim_bridge", "depth_sensor", ("off", "on")),
-    "language": ("language", "mode", ("learned", "oracle")),
-    "search": ("controller", "search", ("llm", "uniform", "random")),
-    "inflation_radius": ("controller", "inflation_radius", None),
-    "reach": ("controller", "reach", ("corrected", "raw")),
-    "interaction_offset": ("controller", "interaction_offset", ("on", "off")),
-    "reach_margin": ("controller", "reach_margin", None),
-    "instance_ids": ("controller", "instance_ids", ("stable", "per_frame")),
-    "triangulate": ("controller", "triangulate", ("on", "off")),
-    "pieces_by_place": ("controller", "pieces_by_place", ("on", "off")),
-    "put_alias": ("controller", "put_alias", ("on", "off")),
-    "see_through": ("controller", "see_through", ("on", "off")),
-    "explore_unseen": ("controller", "explore_unseen", ("on", "off")),
-    "same_word": ("controller", "same_word", ("on", "off")),
-    "try_where_blocked": ("controller", "try_where_blocked", ("on", "off")),
-    "floor_height": ("semantic_map", "floor_height", None),
-    "floor_clearing": ("semantic_map", "floor_clearing", None),
-    "obstacle_max_depth": ("semantic_map", "obstacle_max_depth", None),
-    "profile": ("*", "profile", None),
-    "instructions": ("runner", "instructions", ("goal", "goal+steps")),
-}
-
-
-# numeric switches: (lowest, highest, what the error message asks for)
-RANGES = {"inflation_radius": (0.0, float("inf"), "metres >= 0"),
-          "reach_margin": (0.0, 1.0, "metres from 0 to 1"),
-          "noise_strength": (0.0, 1.0, "a number from 0 to 1"),
-          "floor_height": (0.0, 1.0, "metres from 0 to 1"),
-          "floor_clearing": (0.0, float("inf"), "a ratio >= 0 (0: off)"),
-          "obstacle_max_depth": (0.1, 20.0, "metres from 0.1 to 20")}
-
 
 class SwitchError(ValueError):
     pass
-
-
-# a switch's value that brings others with it, unless they are set too: the learned network
-# numbers instances afresh in every frame, and its depth errs by about a fifth (AbsRel 0.22 on
-# held-out frames), so the robot acts only when the target looks half a metre nearer than
-# reach unless the target's rays over several frames place it (triangulate: near objects read
-# up to 1.7 times too far), takes for a sliced piece whatever pickupable lies where it cut
-# (the network never saw one), knows an object it put down by what the network called what
-# appeared there (a heated slice looks like a candle), takes no obstacle to lie on the line of
-# sight to a target its rays have placed (depth that read it at half its range drew them), and
-# the map counts as floor what lies less than 0.25 m above it (the floor read 3% too near at
-# 3 m lies 5 cm above it: an obstacle in a 5 cm floor band),
-# lets the floor seen in a cell again clear it, and takes obstacles from points read nearer
-# than 2 m only (without the last two, 74% of the free cells of an episode's map were obstacles)
-IMPLIES = {("vision", "learned"): {"instance_ids": "per_frame", "reach_margin": "0.5", "triangulate": "on",
-                                   "pieces_by_place": "on", "put_alias": "on", "see_through": "on",
-                                   "floor_height": "0.25", "floor_clearing": "1.0", "obstacle_max_depth": "2.0"},
-           # the robot's depth camera: the simulator models it
-           ("depth", "sensor"): {"depth_sensor": "on"}}
 
 
 def parse_sets(items: List[str]) -> Dict[str, str]:
@@ -91,16 +38,10 @@ def parse_sets(items: List[str]) -> Dict[str, str]:
             raise SwitchError(f"--set {item!r}: expected key=value")
         if key not in SWITCHES:
             raise SwitchError(f"--set {key}: unknown switch; known: {', '.join(SWITCHES)}")
-        allowed = SWITCHES[key][2]
-        if allowed and value not in allowed:
-            raise SwitchError(f"--set {key}={value}: expected one of {', '.join(allowed)}")
-        if key in RANGES:
-            lo, hi, what = RANGES[key]
-            try:
-                if not lo <= float(value) <= hi:
-                    raise ValueError
-            except ValueError:
-                raise SwitchError(f"--set {key}={value}: expected {what}") from None
+        try:
+            SWITCHES[key].check(value)
+        except ValueError as e:
+            raise SwitchError(f"--set {key}={value}: {e}") from None
         out[key] = value
     vision, depth = out.get("vision", "gt"), out.get("depth")
     if depth == "learned" and vision != "learned" or depth and vision == "noisy":
@@ -118,12 +59,11 @@ def node_parameters(params_file: Optional[str], sets: Dict[str, str], extra: Dic
     data = yaml.safe_load(Path(params_file).read_text()) if params_file else {}
     data = data or {}
     for key, value in sets.items():
-        node, name, _ = SWITCHES[key]
-        if node == "runner":
+        switch = SWITCHES[key]
+        if switch.node == "runner":
             continue
-        section = "/**" if node == "*" else f"/{node}"
-        typed = float(value) if key in RANGES else value
-        data.setdefault(section, {}).setdefault("ros__parameters", {})[name] = typed
+        section = "/**" if switch.node == "*" else f"/{switch.node}"
+        data.setdefault(section, {}).setdefault("ros__parameters", {})[switch.param] = switch.check(value)
     for node, values in (extra or {}).items():
         data.setdefault(f"/{node}", {}).setdefault("ros__parameters", {}).update(values)
     return data

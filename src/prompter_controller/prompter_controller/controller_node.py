@@ -28,11 +28,13 @@ from std_srvs.srv import Trigger
 
 from prompter_common import action_result
 from prompter_common.camera import quaternion_to_rotation, quaternion_to_yaw
-from prompter_common.conversions import from_image, from_pose, intrinsics_from_camera_info, to_image
-from prompter_common.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, choice, declare,
-                                          declare_profile, main_for)
+from prompter_common.ros.conversions import from_image, from_pose, intrinsics_from_camera_info, to_image
+from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, declare,
+                                          declare_profile, main_for, switch)
 
-from .policy import Decision, Frame, MapView, Policy, PolicyParams
+from .episode_loop import run_policy
+from .policy import Decision, Frame, MapView, Policy
+from .switch_params import policy_params
 
 
 def stamp_key(stamp) -> int:
@@ -43,41 +45,10 @@ class ControllerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("controller", **node_kwargs)
         self.profile = declare_profile(self)
-        radius = declare(self, "inflation_radius", -1.0,
-                         "Obstacle inflation radius, m; negative: the profile's base radius.", read_only=True)
-        self.params = PolicyParams(
-            search=choice(self, "search", "llm", ("llm", "uniform", "random"), "Source of p(target | landmark)."),
-            inflation_radius=None if radius < 0 else radius,
-            reach=choice(self, "reach", "corrected", ("corrected", "raw"),
-                         "Reach from the target's 3D points (corrected) or from raw depth."),
-            interaction_offset=choice(self, "interaction_offset", "on", ("on", "off"),
-                                      "Stand back by the profile's offset for deforming actions.") == "on",
-            reach_margin=declare(self, "reach_margin", 0.0,
-                                 "Act only when the target looks this much nearer than the arm's reach, m "
-                                 "(a margin for depth errors; vision:=learned sets 0.5).", read_only=True),
-            triangulate=choice(self, "triangulate", "off", ("on", "off"),
-                               "Place the target where its rays from the frames of a subtask cross, not at one "
-                               "frame's depth (vision:=learned sets on).") == "on",
+        self.params = policy_params(
+            lambda key: switch(self, key),
             triangulated_margin=declare(self, "triangulated_margin", 0.1,
                                         "reach_margin once the target is triangulated, m.", read_only=True),
-            pieces_by_place=choice(self, "pieces_by_place", "off", ("on", "off"),
-                                   "Take any pickupable where the robot cut for the sliced piece (a detector "
-                                   "that never saw one names it otherwise; vision:=learned sets on).") == "on",
-            put_alias=choice(self, "put_alias", "off", ("on", "off"),
-                             "Know an object put down for a later pickup also by the class the network gave "
-                             "what appeared where it went (vision:=learned sets on).") == "on",
-            see_through=choice(self, "see_through", "off", ("on", "off"),
-                               "Clear the map's obstacles on the line of sight to a triangulated target, to "
-                               "0.6 m short of it (vision:=learned sets on).") == "on",
-            explore_unseen=choice(self, "explore_unseen", "on", ("on", "off"),
-                                  "Send the search to the frontier with the collocation mass of the landmarks "
-                                  "not mapped yet (off: the paper's rule, mapped landmarks only).") == "on",
-            same_word=choice(self, "same_word", "on", ("on", "off"),
-                             "With the target found nowhere, look for a class English calls by the same "
-                             "word (a butter knife for a knife, a side table for a table).") == "on",
-            try_where_blocked=choice(self, "try_where_blocked", "on", ("on", "off"),
-                                     "Blocked on the way to a target in view: act from there if the target "
-                                     "is within the arm's whole reach (no reach_margin).") == "on",
             seed=declare(self, "seed", 0, "Seed of the search's random choices.", read_only=True))
         self.timeout = declare(self, "service_timeout", 10.0, "Seconds to wait for a service answer.")
         self.collocation_timeout = declare(self, "collocation_timeout", 300.0,
@@ -85,10 +56,7 @@ class ControllerNode(Node):
                                            "costs a model load and about a minute on a CPU.")
         self.frame_timeout = declare(self, "frame_timeout", 5.0, "Seconds to wait for the frame and map of an action.")
         self.max_steps = declare(self, "max_steps", 1000, "Actions per episode at most (ALFRED: 1000).")
-        self.stable_ids = choice(self, "instance_ids", "stable", ("stable", "per_frame"),
-                                 "Whether perception keeps one instance id per object across frames (gt, noisy) "
-                                 "or numbers each frame's instances afresh (learned); the policy's memory of "
-                                 "instances then goes by where they lie.") == "stable"
+        self.stable_ids = switch(self, "instance_ids") == "stable"
         group = ReentrantCallbackGroup()
         self.parse = self.create_client(ParseInstruction, "language/parse", callback_group=group)
         self.collocation = self.create_client(GetCollocation, "llm/collocation", callback_group=group)
@@ -220,28 +188,26 @@ class ControllerNode(Node):
         subtasks = [(s.object_class, s.action) for s in parsed.plan.subtasks]
         policy = Policy(self.profile, self.params, self.collocation_probs if self.params.search == "llm" else None)
         policy.reset(subtasks)
-        stamp, steps = None, 0
-        while steps < self.max_steps:
+        stamp = None
+
+        def observe():
             parts, map_msg = self.observation(stamp)
-            frame = self.frame(parts)
-            world = self.map_view(map_msg)
-            decision = policy.decide(frame, world)
-            if decision is None or decision.action == "Stop":
-                done = policy.subtask is None
-                return done, steps, policy.reason or (decision.message if decision else "")
-            self.report(handle, policy, decision, steps)
+            return self.frame(parts), self.map_view(map_msg)
+
+        def act(decision):
+            nonlocal stamp
             request = ExecuteAction.Request(action=decision.action)
             if decision.mask is not None:
                 request.mask = to_image(decision.mask.astype(np.uint8) * 255, "mono8")
             r = call(self.execute, request, self.timeout)
-            steps += 1
             if not r.success:   # the simulator's text names ground truth: for the log, never the policy
                 self.get_logger().debug(f"{decision.action}: {r.message}")
-            policy.feedback(decision, action_result.parse(r.result), frame, world)
-            if r.done:
-                return False, steps, f"the simulator ended the episode: {r.message or 'step or failure limit'}"
             stamp = stamp_key(r.stamp) if r.success else stamp
-        return False, steps, f"{self.max_steps} steps without finishing"
+            return action_result.parse(r.result), r.done, r.message
+
+        out = run_policy(policy, observe, act, self.max_steps,
+                         before_act=lambda decision, step: self.report(handle, policy, decision, step))
+        return out.finished, out.steps, out.reason
 
     # -- reporting -----------------------------------------------------------------------------------
     def report(self, handle, policy, d: Decision, step: int):

@@ -31,9 +31,10 @@ from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
-from prompter_common.node_support import QueueOnceExecutor
+from prompter_common.ros.node_support import QueueOnceExecutor
 from prompter_sim_bridge import episodes, failure_modes, metrics
 
+from . import episode_args as EA
 from .recorder import DEFAULT_TOPICS, Recorder
 from .run_episode import Cancelled, call, run_episode
 
@@ -226,14 +227,10 @@ def showcase(records: List[dict]) -> List[tuple]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="prompter-benchmark", description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
-    ap.add_argument("--alfred-root", default="")
-    ap.add_argument("--split", default=None, help="episode set: ALFRED split, or procedural rooms|houses")
-    ap.add_argument("--episodes", type=int, default=None, help="the first N episodes of the set, in its order")
-    ap.add_argument("--ids", default=None, help="a file of episode ids, one per line (instead of --episodes)")
+    EA.add_episode_args(ap)
     ap.add_argument("--profile", default=None, help="robot profile (same as --set profile=...)")
     ap.add_argument("--params", default=None, help="ROS parameter file for the nodes")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="run-level switch")
+    EA.add_set_arg(ap)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="benchmark_out")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
@@ -249,22 +246,18 @@ def main(argv=None) -> int:
     except SwitchError as e:
         ap.error(str(e))
     args.instructions = sets.get("instructions", "goal")
-    split = args.split or ("valid_seen" if args.scenes == "alfred" else "rooms")
+    scenes, split = EA.scenes(args), EA.split(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     try:
-        if args.ids:
-            ids = [t.strip() for t in Path(args.ids).read_text().splitlines() if t.strip()]
-        else:
-            source = episodes.make_source(args.scenes, args.alfred_root or None)
-            ids = episodes.episode_ids(source, split, args.episodes)
+        ids = EA.episode_ids(args)
         results = Results(out, args.resume)
     except (episodes.EpisodeError, OSError) as e:
         print(f"prompter-benchmark: {e}", file=sys.stderr)
         return 2
-    config = {"scenes": args.scenes, "split": split, "sets": sets, "params": args.params, "episodes": len(ids)}
+    config = {"scenes": scenes, "split": split, "sets": sets, "params": args.params, "episodes": len(ids)}
     root = os.path.abspath(args.alfred_root) if args.alfred_root else ""
-    extra = {"sim_bridge": {"scenes": args.scenes, "alfred_root": root}}
+    extra = {"sim_bridge": {"scenes": scenes, "alfred_root": root}}
     parameters = node_parameters(args.params, sets, extra)
     todo: "queue.Queue[str]" = queue.Queue()
     for eid in ids:

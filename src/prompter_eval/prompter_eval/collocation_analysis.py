@@ -32,7 +32,7 @@ import numpy as np
 
 from prompter_common import vocabulary as V
 
-from .collocation import NORMALISATIONS, Settings, normalise
+from prompter_llm.collocation import NORMALISATIONS, Settings, normalise
 
 PAPER = "the paper's GPT-Neo, 10 contexts: PR 1.91 RR 1.76 KL 1.05 (uniform KL 1.45)"
 

@@ -11,7 +11,7 @@ import time
 from typing import Optional
 
 from prompter_common.camera import quaternion_to_rotation
-from prompter_common.launch import SWITCHES
+from prompter_common.switches import SWITCHES, value
 from prompter_common.profile import RobotProfile
 from prompter_common.task_templates import Task, expand
 from prompter_mapping.semantic_map import SemanticMap
@@ -21,11 +21,14 @@ from prompter_sim_bridge.world.depth_sensor import DepthSensor
 from prompter_sim_bridge.world.scene import Scene
 from prompter_sim_bridge.world.world import World
 
-from .policy import Frame, MapView, Policy, PolicyParams
+from prompter_controller.policy import Frame, MapView, Policy, PolicyParams
+from prompter_controller.episode_loop import run_policy
+from prompter_controller.switch_params import policy_params
 
 
 # the switches the semantic map node reads (each named as the map core's own argument)
-MAP_SWITCHES = tuple(k for k, (node, _param, _values) in SWITCHES.items() if node == "semantic_map")
+MAP_SWITCHES = tuple(k for k, s in SWITCHES.items() if s.node == "semantic_map")
+NOT_IN_PROCESS = ("noise_strength",)   # vision=noisy lives in the vision node alone
 
 
 def frame_of(obs, intrinsics, perceiver=None, stable_ids=None, depth: str = "") -> Frame:
@@ -81,26 +84,24 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
         collocation = default_collocation()
     policy = Policy(profile, params, collocation)
     policy.reset(plan, smap.resolution)
-    steps, reason = 0, ""
-    while steps < max_steps:
-        frame = frame_of(obs, world.intrinsics, perceiver, stable_ids, depth)
+    obs, taken = [obs], [0]      # the observation now (act replaces it), actions taken
+
+    def observe():
+        frame = frame_of(obs[0], world.intrinsics, perceiver, stable_ids, depth)
         smap.update(frame.depth, frame.instances, frame.labels, frame.camera_position, frame.camera_rotation,
                     world.intrinsics)
         origin, grids = smap.snapshot()
-        view = MapView.from_occupancy(origin, smap.resolution, grids)
-        decision = policy.decide(frame, view)
-        if decision is None or decision.action == "Stop":
-            reason = policy.reason or (decision.message if decision else "")
-            break
+        return frame, MapView.from_occupancy(origin, smap.resolution, grids)
+
+    def act(decision):
         result = world.step(decision.action, decision.mask)
-        steps += 1
+        taken[0] += 1
         if trace:
-            trace(steps, decision, result)
-        policy.feedback(decision, result.code, frame, view)
-        obs = result.observation
-        if result.done:
-            reason = "the simulator ended the episode"
-            break
+            trace(taken[0], decision, result)
+        obs[0] = result.observation
+        return result.code, result.done, ""
+
+    reason = run_policy(policy, observe, act, max_steps).reason
     names = world.built.name_of
     goal = evaluate(world.scene, world.holding, {names[i] for i in world.obs.labels if i in names})
     record = {"episode": ep.id, "success": goal.satisfied, "conditions_met": goal.met,
@@ -132,63 +133,39 @@ def main(argv=None) -> int:
 
     from prompter_sim_bridge import episodes, metrics
 
+    from . import episode_args as EA
+
     ap = argparse.ArgumentParser(prog="prompter-inprocess", description=main.__doc__.split(";")[0])
-    ap.add_argument("--scenes", choices=episodes.SOURCES, default="procedural")
-    ap.add_argument("--alfred-root", default="")
-    ap.add_argument("--split", default=None)
-    ap.add_argument("--episodes", type=int, default=None)
-    ap.add_argument("--ids", default=None, help="a file of episode ids, one per line (instead of --episodes)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="search, inflation_radius, reach, interaction_offset, reach_margin, instance_ids, "
-                         "triangulate, pieces_by_place, put_alias, see_through, explore_unseen, same_word, "
-                         "try_where_blocked, floor_height, floor_clearing, obstacle_max_depth, profile, language, "
-                         "instructions, vision (gt or learned), depth")
+    EA.add_episode_args(ap)
+    EA.add_set_arg(ap)
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
     a = ap.parse_args(argv)
     try:
         sets = parse_sets(a.set)
-        unsupported = set(sets) - {"search", "inflation_radius", "reach", "interaction_offset", "explore_unseen",
-                                   "same_word", "try_where_blocked", "reach_margin", "instance_ids", "triangulate",
-                                   "pieces_by_place", "put_alias", "see_through", *MAP_SWITCHES, "profile", "language",
-                                   "instructions",
-                                   "vision", "depth", "depth_sensor"}
+        unsupported = set(sets) & set(NOT_IN_PROCESS)
         if unsupported:
             raise SwitchError(f"not in process: {', '.join(sorted(unsupported))}")
         if sets.get("vision", "gt") not in ("gt", "learned"):
             raise SwitchError(f"vision={sets['vision']} is not in process (gt or learned)")
-        profile = load_profile(sets.get("profile", "alfred_agent"))
-        source = episodes.make_source(a.scenes, a.alfred_root or None)
-        if a.ids:
-            ids = [t.strip() for t in Path(a.ids).read_text().splitlines() if t.strip()]
-        else:
-            ids = episodes.episode_ids(source, a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"),
-                                       a.episodes)
+        profile = load_profile(value(sets, "profile"))
+        source = EA.source(a)
+        ids = EA.episode_ids(a, source)
     except OSError as e:
         print(f"prompter-inprocess: --ids: {e}", file=sys.stderr)
         return 2
     except (SwitchError, ProfileError, episodes.EpisodeError) as e:
         print(f"prompter-inprocess: {e}", file=sys.stderr)
         return 2
-    params = PolicyParams(search=sets.get("search", "llm"), reach=sets.get("reach", "corrected"),
-                          interaction_offset=sets.get("interaction_offset", "on") == "on",
-                          explore_unseen=sets.get("explore_unseen", "on") == "on",
-                          same_word=sets.get("same_word", "on") == "on",
-                          try_where_blocked=sets.get("try_where_blocked", "on") == "on",
-                          reach_margin=float(sets.get("reach_margin", 0.0)),
-                          triangulate=sets.get("triangulate", "off") == "on",
-                          pieces_by_place=sets.get("pieces_by_place", "off") == "on",
-                          put_alias=sets.get("put_alias", "off") == "on",
-                          see_through=sets.get("see_through", "off") == "on",
-                          inflation_radius=float(sets["inflation_radius"]) if "inflation_radius" in sets else None)
+    params = policy_params(lambda key: value(sets, key))
     collocation = default_collocation() if params.search == "llm" else None
     parser = None
-    if sets.get("language", "learned") == "learned":      # the language node's default mode
+    if value(sets, "language") == "learned":
         from prompter_perception.language.parser import LearnedParser
         parser = LearnedParser()
     perceiver = None
-    if sets.get("vision", "gt") == "learned":
+    if value(sets, "vision") == "learned":
         from prompter_perception.vision.model import Perceiver
         perceiver = Perceiver(profile)
     depth = sets.get("depth", "")
@@ -200,8 +177,8 @@ def main(argv=None) -> int:
     try:
         for eid in ids:
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
-                      instructions=sets.get("instructions", "goal"), perceiver=perceiver,
-                      stable_ids=sets.get("instance_ids", "stable") == "stable",
+                      instructions=value(sets, "instructions"), perceiver=perceiver,
+                      stable_ids=value(sets, "instance_ids") == "stable",
                       map_params={k: float(sets[k]) for k in MAP_SWITCHES if k in sets}, depth=depth)
             records.append(rec)
             if out:
@@ -215,7 +192,7 @@ def main(argv=None) -> int:
     wall = sum(r["wall_s"] for r in records)
     steps_per_s = sum(r['steps'] for r in records) / wall if wall else 0.0
     if a.out:
-        config = {"scenes": a.scenes, "split": a.split or ("valid_seen" if a.scenes == "alfred" else "rooms"),
+        config = {"scenes": EA.scenes(a), "split": EA.split(a),
                   "sets": sets, "params": None, "episodes": len(ids), "runner": "prompter-inprocess"}
         summary = metrics.run_summary(records, config, steps_per_s, time.monotonic() - t0)
         (Path(a.out) / "summary.json").write_text(json.dumps(summary, indent=2))

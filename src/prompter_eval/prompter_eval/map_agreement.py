@@ -25,7 +25,7 @@ import numpy as np
 from prompter_common.camera import quaternion_to_rotation
 from prompter_mapping.semantic_map import SemanticMap
 
-from . import navigation as NAV
+from prompter_controller import navigation as NAV
 from .vision_map import learned_map_options
 
 
@@ -53,7 +53,7 @@ def agreement(ref: SemanticMap, m: SemanticMap, radius: float) -> np.ndarray:
 
 def episode_agreement(world, scene, perceiver, profile, collocation, table: Dict[str, tuple]) -> Dict[str, np.ndarray]:
     from .inprocess import run
-    from .policy import PolicyParams
+    from prompter_controller.policy import PolicyParams
     h = profile.camera.height
     ref = SemanticMap(camera_height=h, grow=False)
     maps = {name: (src, SemanticMap(camera_height=h, grow=False, **opts)) for name, (src, opts) in table.items()}
@@ -79,27 +79,22 @@ def main(argv: List[str] = None) -> int:
     from prompter_sim_bridge.world.world import World
     from tqdm import tqdm
 
+    from . import episode_args as EA
     from .inprocess import default_collocation
 
     ap = argparse.ArgumentParser(prog="prompter-map-agreement", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenes", choices=episodes.SOURCES, default=None,
-                    help="default: alfred when --alfred-root is given, else procedural")
-    ap.add_argument("--alfred-root", default="")
-    ap.add_argument("--split", default=None, help="default: valid_seen (alfred) or rooms (procedural)")
-    ap.add_argument("--episodes", type=int, default=12, help="the first N episodes of the split")
+    EA.add_episode_args(ap, count=12)
     ap.add_argument("--stride", type=int, default=1, help="of those, every k-th")
     ap.add_argument("--weights", default=None, help="default: the shipped weights")
     ap.add_argument("--profile", default="alfred_agent")
     a = ap.parse_args(argv)
-    scenes = a.scenes or ("alfred" if a.alfred_root else "procedural")
     try:
         profile = load_profile(a.profile)
-        source = episodes.make_source(scenes, a.alfred_root or None)
-        ids = episodes.episode_ids(source, a.split or ("valid_seen" if scenes == "alfred" else "rooms"),
-                                   a.episodes)[::max(1, a.stride)]
+        source = EA.source(a)
+        ids = EA.episode_ids(a, source)[::max(1, a.stride)]
         perceiver = Perceiver(profile, a.weights)
-    except (ProfileError, episodes.EpisodeError, ModelError) as e:
+    except (ProfileError, episodes.EpisodeError, ModelError, OSError) as e:
         print(f"prompter-map-agreement: {e}", file=sys.stderr)
         return 2
     table = variants(learned_map_options())

@@ -14,7 +14,7 @@ import time
 from prompter_common.camera import quaternion_to_rotation
 from prompter_common.profile import load_profile
 
-from .semantic_map import SemanticMap
+from prompter_mapping.semantic_map import SemanticMap
 
 # turns always render; moves may be blocked (then the frame repeats the last view, still a frame)
 WALK = ("RotateLeft", "MoveAhead", "MoveAhead", "LookDown", "RotateRight", "MoveAhead", "LookUp", "RotateLeft",

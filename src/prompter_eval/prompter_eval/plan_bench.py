@@ -17,8 +17,8 @@ import time
 import cv2
 import numpy as np
 
-from .grid import GridFrame
-from .navigation import inflate, lattice_route, replan
+from prompter_controller.grid import GridFrame
+from prompter_controller.navigation import inflate, lattice_route, replan
 
 RES = 0.05
 HOUSE_SEED = {240: 1, 400: 0}    # house 1 (10.75 m square) fits 12 m; house 0 (12.25 x 14 m) fits 20 m

@@ -19,8 +19,10 @@ from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
 from std_srvs.srv import Trigger
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
-from prompter_common.node_support import LockedActionClient, QueueOnceExecutor
+from prompter_common.ros.node_support import LockedActionClient, QueueOnceExecutor
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, failure_mode, plan_matches
+
+from . import episode_args as EA
 
 
 class Cancelled(RuntimeError):
@@ -121,10 +123,8 @@ def episode_line(r: dict) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="prompter-run-episode", description=__doc__)
-    parser.add_argument("--scenes", choices=("procedural", "alfred"), default="procedural")
-    parser.add_argument("--alfred-root", default="")
-    parser.add_argument("--split", default="valid_seen")
-    parser.add_argument("--episode", required=True)
+    EA.add_scene_args(parser)
+    parser.add_argument("--episode", required=True, help="an episode id (prompter-sim-episodes lists them)")
     parser.add_argument("--profile", default=None, help="robot profile (same as --set profile=...)")
     parser.add_argument("--params", default=None, help="ROS parameter file for the nodes")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="run-level switch")
@@ -136,7 +136,7 @@ def main(argv=None) -> int:
         sets = parse_sets(args.set + ([f"profile={args.profile}"] if args.profile else []))
     except SwitchError as e:
         parser.error(str(e))
-    extra = {"sim_bridge": {"scenes": args.scenes, "alfred_root": args.alfred_root}}
+    extra = {"sim_bridge": {"scenes": EA.scenes(args), "alfred_root": args.alfred_root}}
     if args.picture:
         extra["semantic_map"] = {"png_path": os.path.abspath(args.picture)}
     graph = None

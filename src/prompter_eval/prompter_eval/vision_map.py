@@ -28,7 +28,7 @@ LEARNED_PANEL = "learned depth, as vision=learned maps it"
 def learned_map_options() -> Dict[str, float]:
     """The semantic map's parameters that ``vision=learned`` brings with it."""
     from prompter_common.launch import IMPLIES
-    from prompter_controller.inprocess import MAP_SWITCHES
+    from .inprocess import MAP_SWITCHES
     return {k: float(v) for k, v in IMPLIES[("vision", "learned")].items() if k in MAP_SWITCHES}
 
 
@@ -84,12 +84,10 @@ def draw(maps: Dict[str, SemanticMap], robot_xy, title: str, path, half_width_m:
 
 def picture_args(prog: str, doc: str, out: str) -> argparse.ArgumentParser:
     """The arguments every one-episode picture of the learned vision takes."""
-    from prompter_sim_bridge import episodes
+    from . import episode_args as EA
     ap = argparse.ArgumentParser(prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="an episode id (prompter-sim-episodes lists them)")
-    ap.add_argument("--scenes", choices=episodes.SOURCES, default=None,
-                    help="default: alfred when --alfred-root is given, else procedural")
-    ap.add_argument("--alfred-root", default="")
+    EA.add_scene_args(ap)
     ap.add_argument("--weights", default=None, help="default: the shipped weights")
     ap.add_argument("--profile", default="alfred_agent")
     ap.add_argument("--out", default=out)
@@ -101,9 +99,11 @@ def picture_inputs(a, prog: str):
     from prompter_common.profile import ProfileError, load_profile
     from prompter_perception.vision.model import ModelError, Perceiver
     from prompter_sim_bridge import episodes
+
+    from . import episode_args as EA
     try:
         profile = load_profile(a.profile)
-        source = episodes.make_source(a.scenes or ("alfred" if a.alfred_root else "procedural"), a.alfred_root or None)
+        source = EA.source(a)
         return profile, source.load(a.episode), Perceiver(profile, a.weights)
     except (ProfileError, episodes.EpisodeError, ModelError) as e:
         print(f"{prog}: {e}", file=sys.stderr)

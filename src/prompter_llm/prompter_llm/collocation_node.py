@@ -14,7 +14,7 @@ import threading
 from prompter_interfaces.srv import GetCollocation
 from rclpy.node import Node
 
-from prompter_common.node_support import ConfigError, choice, declare, main_for
+from prompter_common.ros.node_support import ConfigError, choice, declare, main_for
 
 from .collocation import NORMALISATIONS, Collocation, Settings
 from .scorer import ModelError

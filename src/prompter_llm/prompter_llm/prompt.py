@@ -1,4 +1,4 @@
-"""The collocation prompt of the paper (DESIGN section 7), as text.
+"""The collocation prompt of the paper (docs/design.md §7), as text.
 
 "If I can search from [LANDMARKS], I might find [n_t] [PREP] [n_l]."  The landmarks are listed
 in a random order (one order per shuffle), each class said as people say it, with an article

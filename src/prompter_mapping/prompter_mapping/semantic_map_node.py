@@ -26,8 +26,8 @@ from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from prompter_common.camera import Intrinsics, quaternion_to_rotation
-from prompter_common.conversions import ImageError, from_image, from_pose, intrinsics_from_camera_info, to_pose
-from prompter_common.node_support import FRAMES, LATCHED, declare, declare_profile, main_for
+from prompter_common.ros.conversions import ImageError, from_image, from_pose, intrinsics_from_camera_info, to_pose
+from prompter_common.ros.node_support import FRAMES, LATCHED, declare, declare_profile, main_for, switch
 
 from .semantic_map import SemanticMap as MapCore
 
@@ -43,22 +43,17 @@ class SemanticMapNode(Node):
         self.resolution = p("resolution", 0.05, "Cell size of every map layer, m.")
         max_height = p("obstacle_max_height", -1.0, "Top of the obstacle band, m; < 0 = the profile's camera height.")
         max_depth = p("max_depth", 5.0, "Depth beyond this is ignored, m.")
-        obstacle_depth = p("obstacle_max_depth", -1.0, "Obstacles only from points read nearer than this, m; "
-                                                      "< 0 = max_depth (vision:=learned sets 2.0).")
         self.core = MapCore(
             resolution=self.resolution,
             size_m=p("size_m", 24.0, "Side of the square map, m, centred on the first camera position."),
             grow=p("grow", True, "Widen the map when the camera sees past its edge."),
             max_size_m=p("max_size_m", 60.0, "The map never grows past this side, m."),
             camera_height=self.profile.camera.height,
-            floor_height=p("floor_height", 0.05, "Points lower than this are floor (explored, free), m "
-                                                 "(vision:=learned sets 0.25)."),
+            floor_height=switch(self, "floor_height"),
             obstacle_max_height=None if max_height < 0 else max_height,
             max_depth=max_depth,
-            obstacle_max_depth=None if obstacle_depth < 0 else obstacle_depth,
-            floor_clearing=p("floor_clearing", 0.0, "A cell stays an obstacle only while its obstacle points "
-                                                    "outnumber this times its floor points; 0 = off "
-                                                    "(vision:=learned sets 1.0)."),
+            obstacle_max_depth=switch(self, "obstacle_max_depth"),
+            floor_clearing=switch(self, "floor_clearing"),
             obstacle_min_points=p("obstacle_min_points", 2, "Points in the band that make a cell an obstacle."),
             class_saturation=p("class_saturation", 10, "Points of a class that make its evidence 100."),
             pixel_stride=p("pixel_stride", 1, "Use every n-th pixel in each direction."))

@@ -13,11 +13,9 @@ from prompter_interfaces.srv import EvaluateEpisode, ParseInstruction
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
-from prompter_common.node_support import ConfigError, ServiceTimeout, call, choice, declare, main_for
+from prompter_common.ros.node_support import ConfigError, ServiceTimeout, call, declare, main_for, switch
 
 from prompter_common.task_templates import Task, TemplateError, expand
-
-MODES = ("learned", "oracle")
 
 
 def plan_message(task: Task, confidence: float = 1.0, error: str = "") -> TaskPlan:
@@ -32,8 +30,7 @@ def plan_message(task: Task, confidence: float = 1.0, error: str = "") -> TaskPl
 class LanguageNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("language", **node_kwargs)
-        self.mode = choice(self, "mode", "learned", MODES,
-                           "Instruction parser: learned (from the text) or oracle (the episode's ground truth).")
+        self.mode = switch(self, "language")
         self.timeout = declare(self, "service_timeout", 5.0, "Seconds to wait for a service answer.")
         weights = declare(self, "weights", "", "Learned parser weights file; empty = the shipped ones.")
         threads = declare(self, "threads", 1, "CPU threads of the learned parser (the other nodes need the rest).")

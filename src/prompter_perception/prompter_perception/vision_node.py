@@ -24,24 +24,24 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from prompter_common.camera import quaternion_to_rotation
-from prompter_common.conversions import ImageError, from_image, to_image
-from prompter_common.node_support import FRAMES, ConfigError, choice, declare, declare_profile, main_for
+from prompter_common.ros.conversions import ImageError, from_image, to_image
+from prompter_common.ros.node_support import FRAMES, ConfigError, declare, declare_profile, main_for, switch
 
 from . import depth as D
 from .noisy import NoiseModel
 
-MODES = ("gt", "noisy", "learned")
 PENDING = 8          # frames waiting for their other parts; older ones are dropped
 
 
 class VisionNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("vision", **node_kwargs)
-        self.mode = choice(self, "mode", "gt", MODES, "Perception source.")
-        self.depth = choice(self, "depth", D.SOURCES[self.mode][0], D.SOURCES[self.mode],
-                            "Depth source: the mode's own (learned: the network; gt: the simulator's), "
-                            "sensor: the robot's depth camera, gt: the simulator's.")
-        strength = declare(self, "noise_strength", 0.5, "mode noisy: error strength, 0 (none) to 1.", read_only=True)
+        self.mode = switch(self, "vision")
+        self.depth = switch(self, "depth", D.SOURCES[self.mode][0])
+        if self.depth not in D.SOURCES[self.mode]:
+            raise ConfigError(f"parameter depth: {self.depth!r} does not go with mode {self.mode} "
+                              f"(one of {', '.join(D.SOURCES[self.mode])})")
+        strength = switch(self, "noise_strength")
         seed = declare(self, "noise_seed", 0, "mode noisy: seed of the error model.", read_only=True)
         self.pub_depth = self.create_publisher(Image, "perception/depth/image_raw", FRAMES)
         self.pub_inst = self.create_publisher(Image, "perception/instances/image_raw", FRAMES)

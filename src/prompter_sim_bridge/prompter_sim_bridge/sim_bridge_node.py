@@ -22,8 +22,8 @@ from std_srvs.srv import Trigger
 
 from prompter_common.action_result import ActionResult
 from prompter_common.camera import yaw_to_quaternion
-from prompter_common.conversions import ImageError, camera_info, from_image, pose_stamped, to_image
-from prompter_common.node_support import FRAMES, LATCHED, ConfigError, choice, declare, declare_profile, main_for
+from prompter_common.ros.conversions import ImageError, camera_info, from_image, pose_stamped, to_image
+from prompter_common.ros.node_support import FRAMES, LATCHED, ConfigError, choice, declare, declare_profile, main_for, switch
 
 from . import episodes, goals
 from .world.depth_sensor import DepthSensor
@@ -44,9 +44,7 @@ class SimBridgeNode(Node):
             self.source = episodes.make_source(scenes, alfred_root or None)
         except episodes.EpisodeError as e:
             raise ConfigError(str(e)) from None
-        sensor = choice(self, "depth_sensor", "off", ("off", "on"),
-                        "Model the robot's depth camera (world/depth_sensor.py: an Intel RealSense D435) and "
-                        "publish it on camera/aligned_depth_to_color/image_raw.")
+        sensor = switch(self, "depth_sensor")
         self.world = World(self.profile, depth_sensor=DepthSensor() if sensor == "on" else None)
         self.episode_id = ""
         self.lock = threading.Lock()  # one action at a time: the world is not re-entrant

@@ -8,7 +8,7 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image
 
-from .camera import Intrinsics
+from ..camera import Intrinsics
 
 # encoding -> (dtype, channels)
 _ENCODINGS = {

@@ -14,15 +14,17 @@ import time
 from typing import Callable, NoReturn
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.action import ActionClient
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import (ConditionReachedException, ExternalShutdownException, MultiThreadedExecutor,
                              ShutdownException, TimeoutException)
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .profile import ProfileError, RobotProfile, load_profile
+from ..profile import ProfileError, RobotProfile, load_profile
+from ..switches import SWITCHES
 
 # Latched: late joiners (RViz, a restarted controller) get the last map / plan at once.
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -37,15 +39,39 @@ class ConfigError(RuntimeError):
     """A parameter or profile the node cannot run with; main() exits 2 with the message."""
 
 
-def declare(node: Node, name: str, default, description: str, read_only: bool = False):
-    """Declare a parameter with its description and return its value."""
-    node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=read_only))
+def declare(node: Node, name: str, default, description: str, read_only: bool = False, **ranges):
+    """Declare a parameter with its description (and ``floating_point_range`` or
+    ``integer_range``) and return its value; a value of the wrong type or out of range is a
+    ConfigError, one line, not a traceback."""
+    try:
+        node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=read_only,
+                                                                  **ranges))
+    except (InvalidParameterTypeException, InvalidParameterValueException) as e:
+        raise ConfigError(f"parameter {name}: {str(e).splitlines()[0]}") from None
     return node.get_parameter(name).value
 
 
+def switch(node: Node, key: str, default=None):
+    """Declare the parameter of run-level switch ``key`` as switches.py defines it and return its
+    value: its default (``default`` where the switch leaves that to the node), description and
+    allowed values or range. A numeric switch's "not set" value comes back as None."""
+    s = SWITCHES[key]
+    initial = s.default if s.default is not None else s.unset if s.unset is not None else default
+    ranges = {}
+    if s.numeric:
+        low = s.low if s.unset is None else min(s.low, s.unset)
+        ranges["floating_point_range"] = [FloatingPointRange(from_value=low, to_value=s.high, step=0.0)]
+    value = declare(node, s.param, initial, s.description(), read_only=True, **ranges)
+    if s.numeric and s.unset is not None and value == s.unset:
+        return None
+    try:
+        return s.check(str(value)) if s.choices or s.numeric else value
+    except ValueError as e:
+        raise ConfigError(f"parameter {s.param}: {value!r}: {e}") from None
+
+
 def declare_profile(node: Node) -> RobotProfile:
-    name = declare(node, "profile", "alfred_agent",
-                   "Robot profile: a name in robot_profiles/ or a path to a YAML file.", read_only=True)
+    name = switch(node, "profile")
     try:
         return load_profile(name)
     except ProfileError as e:
@@ -204,7 +230,8 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoRetu
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=POLL_S)
     except ConfigError as e:
-        print(f"[{getattr(node, 'get_name', lambda: 'node')()}] configuration error: {e}", file=sys.stderr)
+        name = node.get_name() if node is not None else os.path.basename(sys.argv[0])
+        print(f"[{name}] configuration error: {e}", file=sys.stderr)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

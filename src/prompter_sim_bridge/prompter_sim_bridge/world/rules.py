@@ -8,7 +8,7 @@ put into one whose faucet runs); each only for the classes the vocabulary marks 
 coolable, cleanable.  Reach is the horizontal distance from the robot centre to the
 target's NEAREST VISIBLE point, measured from the rendered depth: a long counter is reachable
 from anywhere along it (its centre could be 2 m away), and the sim measures exactly what a
-controller can measure from depth and camera pose (DESIGN section 6, "corrected reach").
+controller can measure from depth and camera pose (docs/design.md §8.3, "corrected reach").
 """
 from __future__ import annotations
 

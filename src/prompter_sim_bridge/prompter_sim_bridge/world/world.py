@@ -1,6 +1,6 @@
 """The simulated household as a gymnasium-shaped core: ``reset(scene)`` then ``step(action, mask)``.
 
-ROS-free on purpose (DESIGN section 3): the sim_bridge node only converts messages.  One
+ROS-free on purpose (docs/design.md §2): the sim_bridge node only converts messages.  One
 pybullet DIRECT client per World; the robot is an invisible collision cylinder of the profile's
 radius, its camera a pinhole at the profile's height, FOV and resolution.  Each step renders
 once (nothing is rendered when an action fails, since nothing moved); interaction rules live in

@@ -1,0 +1,37 @@
+"""The episode loop of the agent, once: observe, decide, act, feed the result back, until the
+policy stops, the simulator ends the episode or the step budget is spent. The controller node
+runs it over DDS (its observe waits for the frame and map topics, its act calls
+sim/execute_action); the in-process runner runs it on the cores directly. ROS-free."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional, Tuple
+
+
+@dataclass
+class Outcome:
+    steps: int
+    reason: str
+    finished: bool      # the policy ran its plan to the end (the simulator says whether the goal holds)
+
+
+def run_policy(policy, observe: Callable[[], Tuple[object, object]],
+               act: Callable[[object], Tuple[object, bool, str]], max_steps: int,
+               before_act: Optional[Callable[[object, int], None]] = None) -> Outcome:
+    """``observe()`` -> (Frame, MapView) of now; ``act(decision)`` -> (result code, whether the
+    simulator ended the episode, its message); ``before_act(decision, step)`` reports a decision
+    before it is carried out."""
+    steps = 0
+    while steps < max_steps:
+        frame, view = observe()
+        decision = policy.decide(frame, view)
+        if decision is None or decision.action == "Stop":
+            return Outcome(steps, policy.reason or (decision.message if decision else ""), policy.subtask is None)
+        if before_act is not None:
+            before_act(decision, steps)
+        code, ended, message = act(decision)
+        steps += 1
+        policy.feedback(decision, code, frame, view)
+        if ended:
+            return Outcome(steps, f"the simulator ended the episode: {message or 'step or failure limit'}", False)
+    return Outcome(steps, f"{max_steps} steps without finishing", False)

@@ -1,0 +1,1 @@
+"""Evaluation of the Prompter graph and its cores: the benchmark, the episode runner, the in-process runner, comparisons, recordings and the module benches. The only agent-side package that may import the simulator."""
