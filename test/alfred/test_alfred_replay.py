@@ -32,3 +32,24 @@ def test_command_output(capsys):
 def test_command_needs_a_root():
     with pytest.raises(SystemExit):
         replay.main(["--split", "valid_seen"])
+
+
+def test_per_floor_plan_takes_the_first_k_of_each_in_the_split_s_order():
+    tasks = ["a-X-None-Y-4/t1", "b-X-None-Y-17/t2", "c-X-None-Y-4/t3", "d-X-None-Y-4/t4", "e-X-None-Y-17/t5"]
+    assert replay.floor_plan_of(tasks[1]) == "FloorPlan17"
+    assert replay.per_floor_plan(tasks, 2) == ["a-X-None-Y-4/t1", "b-X-None-Y-17/t2", "c-X-None-Y-4/t3",
+                                              "e-X-None-Y-17/t5"]
+
+
+def test_the_floor_plan_table_puts_the_worst_first():
+    outs = [replay.Outcome("a-X-None-Y-4/t1", True), replay.Outcome("b-X-None-Y-17/t2", False, "no room to put (PutObject)"),
+            replay.Outcome("c-X-None-Y-17/t3", True)]
+    rows = replay.floor_plan_table(outs).splitlines()
+    assert rows[1].startswith("FloorPlan17") and "50.0%" in rows[1] and rows[1].endswith("no room to put (PutObject)")
+    assert rows[2].startswith("FloorPlan4") and "100.0%" in rows[2]
+
+
+def test_per_floor_plan_needs_a_k_of_one_or_more_and_no_limit():
+    for argv in (["--per-floorplan", "0"], ["--per-floorplan", "2", "--limit", "5"]):
+        with pytest.raises(SystemExit):
+            replay.main(["--alfred-root", str(alfred_root()), *argv])

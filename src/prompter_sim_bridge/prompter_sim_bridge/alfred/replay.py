@@ -5,7 +5,9 @@ from its objectId, its mask is that object's ground-truth mask rendered from the
 and ``World.step(action, mask)`` applies every rule unrelaxed.  At the end ALFRED's goal
 conditions must all hold.  The first failure of a trajectory is its reason.
 
-``prompter-sim-replay --alfred-root DIR --split SPLIT [--limit N] [--profile P]``
+``prompter-sim-replay --alfred-root DIR --split SPLIT [--limit N | --per-floorplan K] [--profile P]``;
+with ``--per-floorplan`` also the success rate of each floor plan, worst first: a rule that fails
+on floor plans nobody debugged shows there, not in one overall figure.
 """
 from __future__ import annotations
 
@@ -120,6 +122,37 @@ def run(root: AlfredRoot, tasks: List[str], profile, progress=None, on_failure=N
     return out
 
 
+def floor_plan_of(task: str) -> str:
+    """ALFRED's task folder ends in its floor plan's number (``pick_and_place_simple-Egg-None-Microwave-4``)."""
+    return "FloorPlan" + task.split("/")[0].rsplit("-", 1)[-1]
+
+
+def per_floor_plan(tasks: List[str], k: int) -> List[str]:
+    """The first ``k`` trajectories of every floor plan, in the split's order."""
+    seen = collections.Counter()
+    out = []
+    for task in tasks:
+        fp = floor_plan_of(task)
+        if seen[fp] < k:
+            seen[fp] += 1
+            out.append(task)
+    return out
+
+
+def floor_plan_table(outcomes: List[Outcome]) -> str:
+    """Replays and success rate per floor plan, the worst first, with each one's first failure."""
+    by = collections.defaultdict(list)
+    for o in outcomes:
+        by[floor_plan_of(o.task)].append(o)
+    rows = sorted(by.items(), key=lambda kv: (sum(o.success for o in kv[1]) / len(kv[1]), kv[0]))
+    lines = [f"{'floor plan':<13} {'ok':>7} {'rate':>6}  first failure"]
+    for fp, group in rows:
+        ok = sum(o.success for o in group)
+        first = next((o.reason for o in group if not o.success), "")
+        lines.append(f"{fp:<13} {ok:>3}/{len(group):<3} {100.0 * ok / len(group):5.1f}%  {first}")
+    return "\n".join(lines)
+
+
 def table(outcomes: List[Outcome]) -> str:
     counts = collections.Counter(o.reason for o in outcomes if not o.success)
     width = max([len(r) for r in counts] + [6])
@@ -132,8 +165,12 @@ def main(argv=None) -> int:
     ap.add_argument("--alfred-root", default=None, help="ALFRED root (json_2.1.0/, splits/, layouts/)")
     ap.add_argument("--split", default="valid_seen")
     ap.add_argument("--limit", type=int, default=None, help="replay only the first N trajectories")
+    ap.add_argument("--per-floorplan", type=int, default=None, metavar="K",
+                    help="replay the first K trajectories of every floor plan, and print each floor plan's rate")
     ap.add_argument("--profile", default="alfred_agent", help="robot profile name or YAML path")
     args = ap.parse_args(argv)
+    if args.per_floorplan is not None and (args.per_floorplan < 1 or args.limit is not None):
+        ap.error("--per-floorplan takes K >= 1, and not with --limit")
     if not args.alfred_root:
         ap.error("--alfred-root is required (a folder with json_2.1.0/, splits/ and layouts/)")
     from prompter_common.profile import ProfileError, load_profile
@@ -141,7 +178,8 @@ def main(argv=None) -> int:
     try:
         profile = load_profile(args.profile)
         root = AlfredRoot(args.alfred_root)
-        tasks = root.trajectories(args.split)[: args.limit]
+        tasks = root.trajectories(args.split)
+        tasks = per_floor_plan(tasks, args.per_floorplan) if args.per_floorplan else tasks[: args.limit]
     except (ProfileError, episodes.EpisodeError) as e:
         print(f"prompter-sim-replay: {e}", file=sys.stderr)
         return 2
@@ -150,6 +188,13 @@ def main(argv=None) -> int:
     ok = sum(o.success for o in outcomes)
     if ok < len(outcomes):
         print(table(outcomes))
+    if args.per_floorplan:
+        print(floor_plan_table(outcomes))
+        rates = collections.defaultdict(list)
+        for o in outcomes:
+            rates[floor_plan_of(o.task)].append(o.success)
+        low = sum(sum(v) / len(v) < 0.8 for v in rates.values())
+        print(f"floor plans below 80%: {low}/{len(rates)}")
     n = len(outcomes)
     print(f"replay success: {ok}/{n} ({100.0 * ok / max(n, 1):.1f}%)")
     return 0
