@@ -18,7 +18,7 @@ from typing import Dict, List, Optional
 
 import yaml
 
-from .switches import IMPLIES, SWITCHES  # noqa: F401  (IMPLIES: read from here by the runners)
+from .switches import IMPLIES, SWITCHES
 
 NODES = (("prompter_sim_bridge", "sim_bridge"), ("prompter_perception", "language"),
          ("prompter_perception", "vision"), ("prompter_mapping", "semantic_map"),

@@ -4,7 +4,6 @@ estimate from RGB (``depth=learned``), each panel with its error against the tru
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from typing import List
 

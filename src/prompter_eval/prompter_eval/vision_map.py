@@ -27,7 +27,7 @@ LEARNED_PANEL = "learned depth, as vision=learned maps it"
 
 def learned_map_options() -> Dict[str, float]:
     """The semantic map's parameters that ``vision=learned`` brings with it."""
-    from prompter_common.launch import IMPLIES
+    from prompter_common.switches import IMPLIES
     from .inprocess import MAP_SWITCHES
     return {k: float(v) for k, v in IMPLIES[("vision", "learned")].items() if k in MAP_SWITCHES}
 
