@@ -89,3 +89,36 @@ def test_a_node_still_loading_stops_at_once_on_sigterm():
         assert time.monotonic() - start < 8.0      # the 5 s exit grace at most, not the 60 s load
     finally:
         proc.kill()
+
+
+def test_a_node_stuck_past_its_stop_ends_by_the_deadline_and_says_where():
+    """A constructor that swallows the KeyboardInterrupt (as library code with a broad except may)
+    must not keep the process alive: it ends DEADLINE_S after SIGTERM, with its stack in the log."""
+    import signal
+    import subprocess
+    import sys
+    from prompter_common.ros.node_support import DEADLINE_S
+    code = ("import time\n"
+            "from prompter_common.ros.node_support import main_for\n"
+            "def stubborn_load():\n"
+            "    print('loading', flush=True)\n"
+            "    while True:\n"
+            "        try:\n"
+            "            time.sleep(60)\n"
+            "        except KeyboardInterrupt:\n"
+            "            pass\n"
+            "raise SystemExit(main_for(stubborn_load))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        assert proc.stdout.readline().strip() == "loading"
+        time.sleep(0.5)
+        start = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=DEADLINE_S + 15)
+        took = time.monotonic() - start
+        assert proc.returncode == 1
+        assert DEADLINE_S - 1 <= took < DEADLINE_S + 10
+        assert "stubborn_load" in out          # the stack says where it was stuck
+    finally:
+        proc.kill()

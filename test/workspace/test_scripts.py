@@ -108,11 +108,12 @@ def test_a_runner_killed_outright_leaves_no_node_running(tmp_path):
     # rather than run on in their ROS domain beside the next graph.
     script = ("import sys, time\n"
               "from prompter_common.launch import Graph, node_parameters\n"
-              f"g = Graph(node_parameters(None, {{}}), domain_id={int(os.environ['ROS_DOMAIN_ID'])}).start()\n"
-              "print(' '.join(str(p.pid) for p in g.procs.values()), flush=True)\n"
+              f"g = Graph(node_parameters(None, {{}}), domain_id={int(os.environ['ROS_DOMAIN_ID'])},"
+              f" log_dir={str(tmp_path)!r}).start()\n"
+              "print(' '.join(f'{n}={p.pid}' for n, p in g.procs.items()), flush=True)\n"
               "time.sleep(120)\n")
     runner = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    pids = [int(p) for p in runner.stdout.readline().split()]
+    pids = {n: int(p) for n, p in (w.split("=") for w in runner.stdout.readline().split())}
     assert len(pids) == 6
     time.sleep(3)
     runner.kill()
@@ -121,8 +122,15 @@ def test_a_runner_killed_outright_leaves_no_node_running(tmp_path):
     alive = pids
     while alive and time.monotonic() < deadline:
         time.sleep(0.2)
-        alive = [p for p in pids if _running(p)]
-    assert not alive, f"nodes still running after their runner was killed: {alive}"
+        alive = {n: p for n, p in pids.items() if _running(p)}
+    if alive:
+        for pid in alive.values():
+            os.kill(pid, signal.SIGUSR1)    # every thread's stack to its log
+        time.sleep(1.0)
+        for pid in alive.values():
+            os.kill(pid, signal.SIGKILL)
+        logs = "\n".join(f"--- {n}.log\n" + (tmp_path / f"{n}.log").read_text()[-3000:] for n in alive)
+        pytest.fail(f"nodes still running 20 s after their runner was killed: {sorted(alive)}\n{logs}")
 
 
 def _running(pid: int) -> bool:

@@ -196,6 +196,24 @@ class LockedActionClient(ActionClient):
 
 POLL_S = 0.2   # how often the spin loop looks at the stop flag
 GRACE_S = 5.0  # how long a callback still running at the stop may hold up the process's exit
+DEADLINE_S = GRACE_S + 5.0  # past this after a stop signal the process ends, however stuck
+
+
+def _arm_deadline_on_stop_signal():
+    """Whatever the main thread is doing when SIGINT / SIGTERM comes (a model load that swallows
+    the KeyboardInterrupt, a hang in DDS teardown), the process ends DEADLINE_S later: Python's
+    C-level handler writes the signal to a pipe at once, a thread waiting on it arms faulthandler's
+    timer, and that timer runs in C without the GIL, prints every thread's stack to the log (why
+    the stop hung) and exits with code 1."""
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    signal.set_wakeup_fd(w)
+
+    def watch():
+        os.read(r, 1)
+        faulthandler.dump_traceback_later(DEADLINE_S, exit=True)
+
+    threading.Thread(target=watch, name="stop-deadline", daemon=True).start()
 
 
 def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoReturn:
@@ -221,9 +239,10 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoRetu
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    _arm_deadline_on_stop_signal()
     code = 0
     try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = factory()
         executor = QueueOnceExecutor(num_threads=threads)
         executor.add_node(node)
