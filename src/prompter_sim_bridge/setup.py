@@ -21,6 +21,7 @@ setup(
         'console_scripts': [
             'sim_bridge = prompter_sim_bridge.sim_bridge_node:main',
             'prompter-sim-replay = prompter_sim_bridge.alfred.replay:main',
+            'prompter-sim-check-floorplans = prompter_sim_bridge.alfred.check:main',
             'prompter-sim-bench = prompter_sim_bridge.bench:main',
             'prompter-sim-show = prompter_sim_bridge.show:main',
             'prompter-sim-episodes = prompter_sim_bridge.list_episodes:main',

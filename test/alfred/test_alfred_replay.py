@@ -22,6 +22,15 @@ def test_sample_reaches_all_goal_conditions():
     assert [o.detail for o in outcomes if not o.success] == []
 
 
+def test_two_processes_replay_the_same_outcomes_in_the_same_order():
+    root = alfred_root()
+    tasks = SAMPLE[:3] + [SAMPLE[4]]          # four floor plans
+    profile = load_profile("alfred_agent")
+    alone = replay.run(AlfredRoot(root), tasks, profile)
+    parallel = replay.run_parallel(str(root), tasks, profile, 2)
+    assert [(o.task, o.success, o.reason) for o in parallel] == [(o.task, o.success, o.reason) for o in alone]
+
+
 def test_command_output(capsys):
     root = alfred_root()
     assert replay.main(["--alfred-root", str(root), "--split", "valid_seen", "--limit", "1"]) == 0

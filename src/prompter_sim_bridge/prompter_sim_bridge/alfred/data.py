@@ -148,6 +148,18 @@ class FloorPlan(NamedTuple):
         return self.layout | self.visited
 
 
+def bare_trajectory(fp: FloorPlan) -> dict:
+    """A trajectory with no objects, no plan and no instruction, standing at the floor plan's first
+    free cell: what the rebuild makes of the floor plan alone."""
+    i, j = min(fp.free)
+    return {"task_type": "pick_and_place_simple", "plan": {"low_actions": []},
+            "scene": {"floor_plan": fp.name, "object_poses": [], "object_toggles": [], "dirty_and_empty": False,
+                      "init_action": {"x": i * GRID, "z": j * GRID, "rotation": 0.0, "horizon": 0.0}},
+            "pddl_params": {"object_target": "", "parent_target": "", "mrecep_target": "", "toggle_target": "",
+                            "object_sliced": False},
+            "turk_annotations": {"anns": [{}]}}
+
+
 def expert_poses(traj: dict) -> List[Tuple[float, float, float]]:
     """THOR (x, z, rotation) of the expert before each low action, and after the last one.
     MoveAhead = 0.25 m along (sin yaw, cos yaw) in THOR x, z; RotateRight adds 90 deg."""

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from decimal import ROUND_HALF_UP, Decimal
-from dataclasses import dataclass, field
 from typing import Dict, List, Tuple
 
 import numpy as np
@@ -24,8 +23,9 @@ from prompter_common import vocabulary as V
 
 from ..world import builder, placement
 from ..world.scene import AgentStart, Episode, Receptacle, Scene, SceneObject
-from . import doors, frames, sightlines
-from .data import AlfredRoot, FloorPlan, error, parse_id
+from . import doors, frames, poses, sightlines
+from .data import AlfredRoot, FloorPlan, bare_trajectory, error, parse_id
+from .items import SHAPE, Item, clip, dims, sliver
 from .shell import CLEAR, shell
 
 SINK_DEPTH = 0.12          # an empty sink's basin below the counter top, m
@@ -33,37 +33,16 @@ SINK_MAX = 0.15            # the deepest a sink's floor lies below its rim, m
 SLAB = 0.05                # thickness of a surface that has drawers or cabinets under it, m
 CONTAINERS = ("Drawer", "Cabinet", "Fridge", "Microwave", "Safe")
 LAMPS = ("DeskLamp", "FloorLamp")
+INNER = ("Drawer", "Cabinet", "Shelf")   # parts of the furniture they stand in
 BESIDE = ("GarbageCan", "Fridge")   # stand on the floor beside counters and tables, never under them
 BESIDE_CLEAR = 0.15        # a surface keeps this far from their id points, m
 ONTO = 0.4                 # an object this close to its surface's built part is moved onto it, m
+FOOT = 0.2                 # a counter's id this near the floor marks its foot, m
 LOW = 0.15                 # an object this far below a surface's highest ones is not on that surface, m
-# Per class: (footprint depth, width, height, base) with base = where the id's y sits on the body:
-# 'centre' (drawers, cabinets), 'bottom', or 'top' (counters, sinks and shelves carry their top).
-SHAPE = {
-    "Drawer": (0.45, 0.45, 0.24, "centre"), "Cabinet": (0.45, 0.50, 0.60, "centre"),
-    "Microwave": (0.40, 0.50, 0.30, "bottom"), "Safe": (0.40, 0.40, 0.40, "bottom"),
-    "Fridge": (0.70, 0.75, 1.80, "bottom"), "CounterTop": (0.60, 1.20, 0.92, "top"),
-    "SinkBasin": (0.50, 0.70, 0.90, "top"), "BathtubBasin": (0.70, 1.40, 0.50, "top"),
-    "Shelf": (0.35, 0.80, 0.03, "top"), "StoveBurner": (0.25, 0.25, 0.92, "top"),
-}
 # How far from its id's point a receptacle may carry objects, m (a counter runs along a wall).
 EXTENT = {"CounterTop": 2.2, "DiningTable": 1.1, "Bed": 1.3, "Sofa": 1.2, "Desk": 1.0, "Dresser": 0.9,
           "TVStand": 0.9, "CoffeeTable": 0.8, "Shelf": 0.6, "Fridge": 0.55, "Cabinet": 0.5, "Drawer": 0.4,
           "SinkBasin": 0.45, "BathtubBasin": 0.8, "Microwave": 0.35, "Safe": 0.35}
-
-
-@dataclass
-class Item:
-    """A receptacle while it is being sized: an axis-aligned rectangle in the map frame."""
-    id: str
-    cls: str
-    x: float
-    y: float
-    h: float                       # THOR y of its id
-    front: float = 0.0             # yaw its front faces
-    rect: Tuple[float, float, float, float] = (0, 0, 0, 0)
-    objects: List[SceneObject] = field(default_factory=list)
-    slab: bool = False             # a top only: something it cannot carry lies under it
 
 
 def object_id(cls: str, pos: dict) -> str:
@@ -82,18 +61,31 @@ def rebuild(root: AlfredRoot, task: str, repeat_idx: int, episode_id: str = "") 
     anns = traj["turk_annotations"]["anns"]
     if not 0 <= repeat_idx < len(anns):
         raise error(f"{path}: repeat_idx {repeat_idx} out of range (it has {len(anns)} annotations)")
-    fp = root.floor_plan(traj["scene"]["floor_plan"])
+    return scene_of(traj, root.floor_plan(traj["scene"]["floor_plan"]), anns[repeat_idx], episode_id)
+
+
+def rebuild_floor_plan(root: AlfredRoot, name: str) -> Scene:
+    """The floor plan before any trajectory places objects in it: its receptacles, its walls and
+    fillers, no objects (what ``prompter-sim-check-floorplans`` checks)."""
+    fp = root.floor_plan(name)
+    return scene_of(bare_trajectory(fp), fp, {}, f"{name}:bare")
+
+
+def scene_of(traj: dict, fp: FloorPlan, ann: dict, episode_id: str) -> Scene:
     free = np.array([(i * frames.GRID, j * frames.GRID) for i, j in sorted(fp.free)])
     objects = _objects(traj)
     items, lamps = _receptacles(traj, fp, free)
     _assign(objects, items, traj)
     for it in items.values():
         _size(it, free, items)
+    legs = [leg for leg in (poses.leg_ahead(it, free) for it in items.values()) if leg is not None]
+    items.update((leg.id, leg) for leg in legs)
     recs = [_shape(it, items) for it in items.values()]
     _sink_into_counters(recs, items)
     _onto_counters(recs)
     doors.split_twins(recs)
-    doors.clear_doors(recs, traj, CLEAR)
+    doors.split_level_shelves(recs)
+    doors.clear_doors(recs, traj, CLEAR, fp.openable)
     lines = sightlines.clear(recs, objects, traj)
     _rest(objects, items, recs, free)
     sightlines.open_up(recs, objects, traj)
@@ -101,7 +93,7 @@ def rebuild(root: AlfredRoot, task: str, repeat_idx: int, episode_id: str = "") 
     _initial_states(traj, recs, objects + lamps)
     init = traj["scene"]["init_action"]
     ax, ay, _ = frames.thor_to_map(init["x"], 0.0, init["z"])
-    ann, pp = anns[repeat_idx], traj["pddl_params"]
+    pp = traj["pddl_params"]
     ep = Episode(id=episode_id, task_type=traj["task_type"], instruction=ann.get("task_desc", "").strip(),
                  high_descs=[h.strip() for h in ann.get("high_descs", [])], room_type=rooms[0].room_type,
                  object=pp["object_target"], parent=pp["parent_target"], mrecep=pp["mrecep_target"],
@@ -138,7 +130,10 @@ def _receptacles(traj, fp: FloorPlan, free) -> Tuple[Dict[str, Item], List[Scene
         if cls in LAMPS:
             lamps.append(SceneObject(oid, cls, x, y, h + builder.object_half_height(cls)))
         elif cls in V.RECEPTACLES and cls not in V.MOVABLE_RECEPTACLES and "Sliced" not in oid:
-            items[oid] = Item(oid, cls, x, y, h, _front(x, y, free, fp.openable.get(oid)))
+            pose = fp.openable.get(oid)
+            at = None if pose is None else frames.thor_to_map(float(pose[0]), 0.0, float(pose[1]))[:2] + \
+                (frames.thor_yaw_to_map(float(pose[2])), float(pose[3]))
+            items[oid] = Item(oid, cls, x, y, h, _front(x, y, free, pose), pose=at)
     return items, lamps
 
 
@@ -210,7 +205,7 @@ def _prune_low(items: Dict[str, Item]) -> None:
     shelf above it or the drawer below).  What lies at other levels goes to another receptacle or
     stays where ALFRED has it; the furniture becomes a slab so that what is below stays in view."""
     for it in list(items.values()):
-        if it.cls in CONTAINERS or _dims(it.cls)[3] != "bottom" or builder.recep_spec(it.cls).get("build", "box") != "box":
+        if it.cls in CONTAINERS or dims(it.cls)[3] != "bottom" or builder.recep_spec(it.cls).get("build", "box") != "box":
             continue
         rest = {o.id: o.z - builder.object_half_height(o.cls) for o in it.objects}
         if not rest:
@@ -221,7 +216,7 @@ def _prune_low(items: Dict[str, Item]) -> None:
                 levels[-1].append(h)
             else:
                 levels.append([h])
-        usual = _dims(it.cls)[2]
+        usual = dims(it.cls)[2]
         top = min(levels, key=lambda lv: (abs(float(np.mean(lv)) - usual), -lv[0]))
         for o in [o for o in it.objects if not top[0] <= rest[o.id] <= top[-1]]:
             it.objects.remove(o)
@@ -234,7 +229,7 @@ def _prune_low(items: Dict[str, Item]) -> None:
 
 def _height_fits(h: float, it: Item) -> bool:
     """Whether an object whose bottom is at height h can lie on/in this receptacle (from its id's y)."""
-    base = _dims(it.cls)[3]
+    base = dims(it.cls)[3]
     # ALFRED's contents lie within these heights of the id (its train plans: what is picked up
     # from an opened drawer or cabinet); a little above a drawer is the counter over it.
     if it.cls == "Drawer":
@@ -267,30 +262,27 @@ def _allowed(obj_cls: str, recep_cls: str) -> bool:
 
 
 # -- geometry ---------------------------------------------------------------------------------
-def _dims(cls: str):
-    spec = builder.recep_spec(cls)
-    return SHAPE.get(cls, tuple(spec["size"]) + ("bottom",))
-
-
 def _size(it: Item, free, items: Dict[str, Item]) -> None:
-    depth, width, _, _ = _dims(it.cls)
+    depth, width, _, _ = dims(it.cls)
     hx, hy = (depth / 2, width / 2) if abs(math.cos(it.front)) > 0.5 else (width / 2, depth / 2)
     x0, y0, x1, y1 = it.x - hx, it.y - hy, it.x + hx, it.y + hy
     if it.cls not in CONTAINERS:                 # a surface spreads under what it carries
         for o in it.objects:
             r = builder.object_radius(o.cls) + 0.03
             x0, y0, x1, y1 = min(x0, o.x - r), min(y0, o.y - r), max(x1, o.x + r), max(y1, o.y + r)
-    rect = _clip((x0, y0, x1, y1), (it.x, it.y), free)
+    rect = clip((x0, y0, x1, y1), (it.x, it.y), free)
+    if sliver(rect) and it.pose is not None:
+        rect = poses.ahead_of_pose(it, depth, width, free) or rect
     if it.cls not in CONTAINERS:                 # nor over a bin or a fridge that stands beside it
         beside = np.array([(o.x, o.y) for o in items.values() if o.cls in BESIDE and o is not it]).reshape(-1, 2)
         if len(beside):
-            rect = _clip(rect, (it.x, it.y), beside, clear=BESIDE_CLEAR)
+            rect = clip(rect, (it.x, it.y), beside, clear=BESIDE_CLEAR)
     it.rect = tuple(float(v) for v in rect)
 
 
 def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
     spec = builder.recep_spec(it.cls)
-    _, _, height, base = _dims(it.cls)
+    _, _, height, base = dims(it.cls)
     x0, y0, x1, y1 = it.rect
     along_x = abs(math.cos(it.front)) > 0.5
     sx, sy = (x1 - x0, y1 - y0) if along_x else (y1 - y0, x1 - x0)
@@ -306,7 +298,7 @@ def _shape(it: Item, items: Dict[str, Item]) -> Receptacle:
         cav = (0.03, height - 0.03) if it.cls != "Fridge" else None
         return Receptacle(it.id, it.cls, (x0 + x1) / 2, (y0 + y1) / 2, it.front, round(z, 4),
                           (round(sx, 4), round(sy, 4), height), cavity=cav)
-    top = min(rests) if rests else (it.h if base == "top" else max(it.h, 0.0) + height)
+    top = min(rests) if rests else _bare_top(it, items, base, height)
     if build == "basin":
         recess = spec["recess"]
         top = (min(rests) + recess) if rests else (it.h + 0.05 if base == "top" else max(it.h, 0) + height)
@@ -361,36 +353,37 @@ def _onto_counters(recs: List[Receptacle]) -> None:
                 m.z = round(top, 4)
 
 
-def _has_below(it: Item, items: Dict[str, Item], top: float) -> bool:
-    """Whether drawers or cabinets stand under this surface: then it is a slab on top of them."""
+def _bare_top(it: Item, items: Dict[str, Item], base: str, height: float) -> float:
+    """A surface's top when nothing rests on it: the class's height, but above the drawers and
+    cabinets in its body (THOR's dresser and side-table drawers are inside them; a shelf only if
+    below the class's top, since a desk's shelf stands above it), below ALFRED's
+    camera where its agent looks level or down at it from its pose, above it where it looks up."""
+    if base != "top":
+        top = max(it.h, 0.0) + height
+    elif it.h > FOOT:
+        top = it.h
+    else:                   # a top-based id at the floor is its foot (THOR's bathroom counters)
+        top = height
     x0, y0, x1, y1 = it.rect
-    return any(c.cls in ("Drawer", "Cabinet") and c.h < top and x0 - 0.1 <= c.x <= x1 + 0.1
+    inside = [c.h + SHAPE[c.cls][2] / 2 for c in items.values() if c.cls in INNER and c is not it
+              and x0 - 0.1 <= c.x <= x1 + 0.1 and y0 - 0.1 <= c.y <= y1 + 0.1
+              and (c.h - SHAPE[c.cls][2] / 2 < top + LOW if c.cls != "Shelf" else c.h < top)]
+    if inside:
+        top = max(top, max(inside) + SLAB / 2)
+    cam = sightlines.CAMERA_HEIGHT
+    if it.pose is not None and it.pose[3] >= 0 and top > cam - SLAB:
+        top = it.h
+    elif it.pose is not None and it.pose[3] < 0 and top < cam + SLAB:
+        top = cam + 2 * SLAB              # looked up at: its underside above the camera
+    return top
+
+
+def _has_below(it: Item, items: Dict[str, Item], top: float) -> bool:
+    """Whether drawers, cabinets or shelves stand under this surface: then it is a slab on top of
+    them (a TV stand's shelves are open to the room, not inside a solid box)."""
+    x0, y0, x1, y1 = it.rect
+    return any(c.cls in INNER and c is not it and c.h < top and x0 - 0.1 <= c.x <= x1 + 0.1
                and y0 - 0.1 <= c.y <= y1 + 0.1 for c in items.values())
-
-
-def _clip(rect, anchor, free, clear=CLEAR):
-    """Shrink ``rect`` side by side until every free cell centre is ``clear`` away, keeping the
-    most area each time (a counter loses the end that pokes into the floor, not its length).
-    (Growing from the id's point instead measured worse: 34% against 49% on valid_seen.)"""
-    x0, y0, x1, y1 = rect
-    px, py = free[:, 0], free[:, 1]
-    for _ in range(400):
-        dx = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
-        dy = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-        d = np.hypot(dx, dy)
-        k = int(np.argmin(d))
-        if d[k] >= clear - 1e-9:
-            break
-        qx, qy = px[k], py[k]
-        options = [(qx + clear, y0, x1, y1), (x0, y0, qx - clear, y1), (x0, qy + clear, x1, y1),
-                   (x0, y0, x1, qy - clear)]
-        options = [o for o in options if o[2] - o[0] > 0.02 and o[3] - o[1] > 0.02]
-        if not options:                          # nothing fits here: a sliver at the id's point
-            return anchor[0] - 0.01, anchor[1] - 0.01, anchor[0] + 0.01, anchor[1] + 0.01
-        # Keep the id's point inside (ALFRED's receptacle is there), then the most area.
-        x0, y0, x1, y1 = max(options, key=lambda o: (o[0] <= anchor[0] <= o[2] and o[1] <= anchor[1] <= o[3],
-                                                     (o[2] - o[0]) * (o[3] - o[1])))
-    return x0, y0, x1, y1
 
 
 def _rest(objects, items, recs, free) -> None:

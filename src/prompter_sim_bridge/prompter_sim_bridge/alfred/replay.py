@@ -5,7 +5,7 @@ from its objectId, its mask is that object's ground-truth mask rendered from the
 and ``World.step(action, mask)`` applies every rule unrelaxed.  At the end ALFRED's goal
 conditions must all hold.  The first failure of a trajectory is its reason.
 
-``prompter-sim-replay --alfred-root DIR --split SPLIT [--limit N | --per-floorplan K] [--profile P]``;
+``prompter-sim-replay --alfred-root DIR --split SPLIT [--limit N | --per-floorplan K] [--profile P] [--workers N]``;
 with ``--per-floorplan`` also the success rate of each floor plan, worst first: a rule that fails
 on floor plans nobody debugged shows there, not in one overall figure.
 """
@@ -15,6 +15,7 @@ import argparse
 import collections
 import math
 import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import List, Optional
 
@@ -38,8 +39,12 @@ class Outcome:
 def resolve(world, oid: str) -> Optional[str]:
     """The scene id an ALFRED objectId names in the live scene (None if nothing matches)."""
     scene, built = world.scene, world.built
-    if scene.receptacle(oid) or scene.object(oid):
+    if scene.object(oid):
         return oid
+    if scene.receptacle(oid):
+        # a counter rebuilt in two legs (rebuild._leg_ahead): the one in view stands for it
+        legs = [r.id for r in scene.receptacles if r.id.startswith(oid + "|") and r.cls == scene.receptacle(oid).cls]
+        return max([oid] + legs, key=lambda s: int(world.mask_of(s).sum())) if legs else oid
     parts = oid.split("|")
     if len(parts) == 5 and "Sliced" in parts[4]:
         # ALFRED names one slice ('...|AppleSliced_2'); ours are numbered differently: the one
@@ -107,11 +112,7 @@ def run(root: AlfredRoot, tasks: List[str], profile, progress=None, on_failure=N
     out = []
     try:
         for task in tasks:
-            try:
-                traj = root.traj(root.traj_path(task))
-                o = replay(world, rebuild(root, task, 0, f"{task}:0"), traj, task)
-            except episodes.EpisodeError as e:
-                o = Outcome(task, False, "bad data", str(e))
+            o = _replay_one(root, world, task)
             out.append(o)
             if not o.success and on_failure:
                 on_failure(o)
@@ -120,6 +121,44 @@ def run(root: AlfredRoot, tasks: List[str], profile, progress=None, on_failure=N
     finally:
         world.close()
     return out
+
+
+def _replay_one(root: AlfredRoot, world: World, task: str) -> Outcome:
+    try:
+        traj = root.traj(root.traj_path(task))
+        return replay(world, rebuild(root, task, 0, f"{task}:0"), traj, task)
+    except episodes.EpisodeError as e:
+        return Outcome(task, False, "bad data", str(e))
+
+
+def run_parallel(root_dir: str, tasks: List[str], profile, workers: int, progress=None,
+                 on_failure=None) -> List[Outcome]:
+    """:func:`run` in ``workers`` processes, a World each, one floor plan's trajectories to a
+    process at a time (its rebuild caches stay warm); outcomes in the order of ``tasks``."""
+    groups = collections.defaultdict(list)
+    for t in tasks:
+        groups[floor_plan_of(t)].append(t)
+    done: dict = {}
+    with ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(root_dir, profile)) as pool:
+        for fut in as_completed([pool.submit(_worker_run, g) for g in groups.values()]):
+            for o in fut.result():
+                done[o.task] = o
+                if not o.success and on_failure:
+                    on_failure(o)
+                if progress:
+                    progress.update(1)
+    return [done[t] for t in tasks]
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(root_dir: str, profile) -> None:
+    _WORKER["root"], _WORKER["world"] = AlfredRoot(root_dir), World(profile)
+
+
+def _worker_run(tasks: List[str]) -> List[Outcome]:
+    return [_replay_one(_WORKER["root"], _WORKER["world"], t) for t in tasks]
 
 
 def floor_plan_of(task: str) -> str:
@@ -168,7 +207,10 @@ def main(argv=None) -> int:
     ap.add_argument("--per-floorplan", type=int, default=None, metavar="K",
                     help="replay the first K trajectories of every floor plan, and print each floor plan's rate")
     ap.add_argument("--profile", default="alfred_agent", help="robot profile name or YAML path")
+    ap.add_argument("--workers", type=int, default=1, help="replay in this many processes (a floor plan each at a time)")
     args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error("--workers takes N >= 1")
     if args.per_floorplan is not None and (args.per_floorplan < 1 or args.limit is not None):
         ap.error("--per-floorplan takes K >= 1, and not with --limit")
     if not args.alfred_root:
@@ -183,8 +225,15 @@ def main(argv=None) -> int:
     except (ProfileError, episodes.EpisodeError) as e:
         print(f"prompter-sim-replay: {e}", file=sys.stderr)
         return 2
+
+    def say(o: Outcome) -> None:
+        tqdm.write(f"FAIL {o.task}: {o.detail}", file=sys.stdout)
+
     with tqdm(total=len(tasks), desc=f"replay {args.split}", unit="traj", file=sys.stderr) as bar:
-        outcomes = run(root, tasks, profile, bar, lambda o: tqdm.write(f"FAIL {o.task}: {o.detail}", file=sys.stdout))
+        if args.workers > 1:
+            outcomes = run_parallel(args.alfred_root, tasks, profile, args.workers, bar, say)
+        else:
+            outcomes = run(root, tasks, profile, bar, say)
     ok = sum(o.success for o in outcomes)
     if ok < len(outcomes):
         print(table(outcomes))
