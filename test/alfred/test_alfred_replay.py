@@ -22,6 +22,25 @@ def test_sample_reaches_all_goal_conditions():
     assert [o.detail for o in outcomes if not o.success] == []
 
 
+# Train trajectories (the tuning set), each of which replays only since one rule of the rebuild:
+RULE_SAMPLE = {
+    "look_at_obj_in_light-CD-None-DeskLamp-317/trial_T20190908_032827_984500":
+        "a drawer inside a dresser ends under its top (rebuild._under_tops)",
+    "pick_and_place_simple-HandTowel-None-CounterTop-416/trial_T20190909_045221_760575":
+        "a towel on the wall is not in the bin under it (rebuild.ABOVE)",
+    "pick_cool_then_place_in_recep-Tomato-None-CounterTop-11/trial_T20190908_073503_844263":
+        "a fridge steps back before it narrows below 0.5 m (doors.FRIDGE_MIN_WIDTH)",
+    "pick_two_obj_and_place-ToiletPaper-None-Cabinet-417/trial_T20190909_115011_963684":
+        "a cabinet two levels tall takes a second level (placement.free_spot)",
+}
+
+
+@pytest.mark.parametrize("task", sorted(RULE_SAMPLE))
+def test_a_train_trajectory_replays_with_the_rule_chosen_on_it(task):
+    [o] = replay.run(AlfredRoot(alfred_root()), [task], load_profile("alfred_agent"))
+    assert o.success, f"{o.detail}: {RULE_SAMPLE[task]}"
+
+
 def test_two_processes_replay_the_same_outcomes_in_the_same_order():
     root = alfred_root()
     tasks = SAMPLE[:3] + [SAMPLE[4]]          # four floor plans

@@ -17,6 +17,8 @@ from .data import expert_poses, parse_id
 
 TWIN = 0.5                 # two cabinets overlapping by this much of the smaller one are twins
 MIN_DOOR = 0.2             # the narrowest door clear_doors makes, m
+FRIDGE_MIN_WIDTH = 0.5     # a fridge narrowed to this steps back before it narrows further, m
+FRIDGE_MIN_DEPTH = 0.45    # down to this depth, m
 
 
 def split_twins(recs: List[Receptacle]) -> None:
@@ -115,15 +117,21 @@ def _clear(r: Receptacle, pts, clear: float) -> None:
             return
         r.hinge = -r.hinge
         sx, sy, sz = r.size
+        slide = builder.recep_spec(r.cls).get("open") == "slide"
         # A door's swing is as wide as the door: narrow it first; a drawer's as deep as its
-        # body: make it shallower first.
-        narrow = sy > MIN_DOOR and (builder.recep_spec(r.cls).get("open") != "slide" or sx <= 0.3)
-        if narrow:
+        # body: make it shallower first.  A fridge's one door is its whole front, and a fridge
+        # narrowed to clear the expert holds nothing (FloorPlan11's: 0.2 m), so below
+        # FRIDGE_MIN_WIDTH it steps back first, down to FRIDGE_MIN_DEPTH deep.
+        fridge = r.cls == "Fridge" and sy <= FRIDGE_MIN_WIDTH
+        if fridge and sx > FRIDGE_MIN_DEPTH:
+            r.size = (round(sx - 0.05, 4), sy, sz)
+            r.x, r.y = r.x - 0.025 * math.cos(r.yaw), r.y - 0.025 * math.sin(r.yaw)
+        elif sy > MIN_DOOR and (not slide or sx <= 0.3):
             r.size = (sx, round(sy - 0.05, 4), sz)
         elif sx > 0.3:
             # a door at its narrowest steps its front back; a shallower drawer slides out less,
             # so it keeps its front where it was, in view under the counter's edge
-            back = -1 if builder.recep_spec(r.cls).get("open") != "slide" else 1
+            back = 1 if slide else -1
             r.size = (round(sx - 0.05, 4), sy, sz)
             r.x, r.y = r.x + back * 0.025 * math.cos(r.yaw), r.y + back * 0.025 * math.sin(r.yaw)
         else:

@@ -38,6 +38,9 @@ BESIDE = ("GarbageCan", "Fridge")   # stand on the floor beside counters and tab
 BESIDE_CLEAR = 0.15        # a surface keeps this far from their id points, m
 ONTO = 0.4                 # an object this close to its surface's built part is moved onto it, m
 FOOT = 0.2                 # a counter's id this near the floor marks its foot, m
+MIN_INSIDE = 0.1           # a drawer or cabinet keeps at least this much height under a top, m
+ABOVE = 0.8                # an object this far above a piece of furniture's usual top is not on it, m
+                           # (a toilet's tank stands 0.6 m above its seat)
 LOW = 0.15                 # an object this far below a surface's highest ones is not on that surface, m
 # How far from its id's point a receptacle may carry objects, m (a counter runs along a wall).
 EXTENT = {"CounterTop": 2.2, "DiningTable": 1.1, "Bed": 1.3, "Sofa": 1.2, "Desk": 1.0, "Dresser": 0.9,
@@ -81,6 +84,7 @@ def scene_of(traj: dict, fp: FloorPlan, ann: dict, episode_id: str) -> Scene:
     legs = [leg for leg in (poses.leg_ahead(it, free) for it in items.values()) if leg is not None]
     items.update((leg.id, leg) for leg in legs)
     recs = [_shape(it, items) for it in items.values()]
+    _under_tops(recs)
     _sink_into_counters(recs, items)
     _onto_counters(recs)
     doors.split_twins(recs)
@@ -246,6 +250,8 @@ def _height_fits(h: float, it: Item) -> bool:
         return True
     if it.cls in CONTAINERS:                      # a safe: from its base up
         return -0.05 < h - it.h < 0.4
+    if h > it.h + dims(it.cls)[2] + ABOVE:        # a towel on the wall above a bin is not in it
+        return False
     return h > 0.15 or it.cls in ("GarbageCan", "LaundryHamper")   # a table's object is not on the floor
 
 
@@ -376,6 +382,28 @@ def _bare_top(it: Item, items: Dict[str, Item], base: str, height: float) -> flo
     elif it.pose is not None and it.pose[3] < 0 and top < cam + SLAB:
         top = cam + 2 * SLAB              # looked up at: its underside above the camera
     return top
+
+
+def _under_tops(recs: List[Receptacle]) -> None:
+    """A drawer or cabinet inside a dresser, desk or side table ends under its top: our class-sized
+    drawer box would otherwise poke through the slab and cover what lies on it (a CD on a dresser
+    at 0.97 m under a drawer box reaching 0.98 m)."""
+    tops = [r for r in recs if r.cls not in CONTAINERS and builder.recep_spec(r.cls).get("build", "box") == "box"]
+    for c in recs:
+        if c.cls not in ("Drawer", "Cabinet"):
+            continue
+        fc = builder.footprint(c)
+        area = (fc[2] - fc[0]) * (fc[3] - fc[1])
+        for s in tops:
+            fs = builder.footprint(s)
+            inter = max(0.0, min(fc[2], fs[2]) - max(fc[0], fs[0])) * max(0.0, min(fc[3], fs[3]) - max(fc[1], fs[1]))
+            top, under = s.z + s.size[2], s.z                 # the slab's top and underside
+            if inter < 0.5 * area or not c.z < under - MIN_INSIDE < c.z + c.size[2]:
+                continue
+            h = round(under - c.z, 4)
+            c.size = (c.size[0], c.size[1], h)
+            if c.cavity is not None:
+                c.cavity = (c.cavity[0], max(c.cavity[0] + 0.02, h - 0.03))
 
 
 def _has_below(it: Item, items: Dict[str, Item], top: float) -> bool:

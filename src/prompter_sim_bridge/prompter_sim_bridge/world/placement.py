@@ -78,12 +78,14 @@ def free_spot(world, r: Receptacle, held: SceneObject) -> Optional[Tuple[float, 
 
     A fridge is tall: when its floor is full (or hidden) the object goes on a shelf further up
     (ALFRED's fridges have shelves; ours are levels SHELF_GAP apart, as the rebuilt fridges keep
-    ALFRED's heights).
+    ALFRED's heights).  So does a cabinet at least two levels tall (THOR's base cabinets have a
+    shelf: a bathroom's held 2 of the 4 things ALFRED's expert puts in without it).
     A bin (``builder.BINS``) takes what no longer fits beside its contents on top of them."""
     s = builder.surface(r)
     levels = [s.z]
-    if r.cls == "Fridge":
-        top = r.z + builder.cavity(r)[1] - 2 * builder.object_half_height(held.cls)
+    z0, z1 = builder.cavity(r) if r.cls in ("Fridge", "Cabinet") else (0.0, 0.0)
+    if r.cls == "Fridge" or z1 - z0 >= 2 * SHELF_GAP:
+        top = r.z + z1 - 2 * builder.object_half_height(held.cls)
         while levels[-1] + SHELF_GAP <= top:
             levels.append(levels[-1] + SHELF_GAP)
     top = 2 * builder.object_half_height(held.cls)
