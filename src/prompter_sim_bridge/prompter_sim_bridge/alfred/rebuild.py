@@ -397,7 +397,7 @@ def _under_tops(recs: List[Receptacle]) -> None:
         for s in tops:
             fs = builder.footprint(s)
             inter = max(0.0, min(fc[2], fs[2]) - max(fc[0], fs[0])) * max(0.0, min(fc[3], fs[3]) - max(fc[1], fs[1]))
-            top, under = s.z + s.size[2], s.z                 # the slab's top and underside
+            under = s.z                                        # the slab's underside
             if inter < 0.5 * area or not c.z < under - MIN_INSIDE < c.z + c.size[2]:
                 continue
             h = round(under - c.z, 4)
