@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from typing import Dict, Iterable, List, Optional, Set, Tuple
 
 from prompter_common import vocabulary as V
+from prompter_common.action_result import ActionResult as R
 
 from ..errors import EpisodeError
 from ..world import World, builder, rules
@@ -138,16 +139,15 @@ def _check(world: World, fp: FloorPlan, oid: str, pose, region, carried, min_pix
     opens = cls in V.OPENABLE
     if opens:
         res = world.step("OpenObject", mask)
-        if not res.success and res.code.name != "ALREADY":
+        if not res.success and res.code is not R.ALREADY:
             out.problem = f"OpenObject: {res.code.name} ({res.message})"
             return out
         mask = world.mask_of(sid)
     obj = put_class(cls)
     if obj is not None:
-        if world.holding:
-            world.holding = None
+        world.holding = None               # a put that failed before left its object in hand
         rules.pickup(world, carried[obj], obj)
-        res = world.step("PutObject", mask if mask.any() else world.mask_of(sid))
+        res = world.step("PutObject", mask)
         if not res.success:
             out.problem = f"PutObject {obj}: {res.code.name} ({res.message})"
             return out
