@@ -127,19 +127,3 @@ def test_what_the_expert_picks_up_is_in_its_view():
         for r in scene.receptacles:
             if r.id != keep and builder.recep_spec(r.cls).get("build", "box") == "box":
                 assert sightlines.crossing(line, sightlines._box(r)) is None, (oid, r.id)
-
-
-def test_a_filler_beside_free_floor_stands_back_as_far_as_the_grid_allows():
-    """A blocked cell beside free floor is kept from ALFRED's agent (0.20 m) but looks free to a
-    planner that inflates by 0.10 m; the filler itself stays clear of every free cell."""
-    from prompter_sim_bridge.alfred import shell as R
-    free = {(i, j) for i in range(3) for j in range(3)}          # a 0.75 m square of free floor
-    side = R.FILLER[0]
-    x, y = R._post(free, 3, 1, side, (), R.FILLER[1])             # the cell just right of it
-    assert (x, y) == pytest.approx((0.75 + R.POST_SHIFT, 0.25))
-    gap = R._box_gap(x, y, side, 0.75, 0.25)                       # from the blocked cell's centre
-    assert 0.10 < gap < 0.20
-    assert min(R._box_gap(x, y, side, i * 0.25, j * 0.25) for i, j in free) >= R.CLEAR
-    # a blocked cell with free floor on every side cannot stand back: its filler stays on it
-    ring = {(i, j) for i in range(-1, 2) for j in range(-1, 2)} - {(0, 0)}
-    assert R._post(ring, 0, 0, side, (), R.FILLER[1]) == (0.0, 0.0)

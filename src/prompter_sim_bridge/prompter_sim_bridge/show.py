@@ -1,6 +1,6 @@
 """``prompter-sim-show --episode ID --out FILE.png``: the scene from above, and what the robot sees.
 
-Left: walls, receptacles (footprints, labelled), objects (dots, labelled; hollow when inside a
+Left: walls (solid blocks filled: dark as tall as a wall, light low), receptacles (footprints, labelled), objects (dots, labelled; hollow when inside a
 closed container) and the start pose. Right: the first camera frame at the start pose.
 """
 from __future__ import annotations
@@ -12,13 +12,15 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
 from prompter_common.profile import load_profile  # noqa: E402
 
 from . import episodes  # noqa: E402
 from .world import builder  # noqa: E402
 from .world.world import World  # noqa: E402
+
+BLOCK = 0.12               # a wall thicker than this is drawn as the box it is, m
 
 
 def footprint(r):
@@ -30,6 +32,11 @@ def footprint(r):
 
 def draw_scene(ax, scene):
     for w in scene.walls:
+        if w.thickness > BLOCK:  # a solid block (ALFRED's unexplained furniture): its footprint
+            for (cx, cy, _), (hx, hy, _) in builder._wall_panels(w):
+                ax.add_patch(Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, facecolor="0.35" if w.height > 1.5
+                                       else "0.65", edgecolor="0.2", lw=0.5))
+            continue
         ax.plot([w.x0, w.x1], [w.y0, w.y1], color="0.2", lw=2.5, solid_capstyle="butt")
         length = math.hypot(w.x1 - w.x0, w.y1 - w.y0) or 1.0
         for at, width in w.doorways:  # doorways drawn as gaps in white over the wall

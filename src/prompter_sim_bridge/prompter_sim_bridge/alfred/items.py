@@ -8,7 +8,7 @@ import numpy as np
 
 from ..world import builder
 from ..world.scene import SceneObject
-from .shell import CLEAR
+from .blocks import CLEAR
 
 SLIVER = 0.01              # a footprint under this many m^2 after clipping: the id's point is on free floor
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..world import builder
 from .items import Item, clip, dims, sliver
-from .shell import CLEAR
+from .blocks import CLEAR
 
 AHEAD_MAX = 1.5            # ALFRED's interaction distance: a receptacle is within this of its pose, m
 ONTO_LEG = 0.1             # an object this near a new leg's box goes with it, m

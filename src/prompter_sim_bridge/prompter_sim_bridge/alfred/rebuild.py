@@ -8,8 +8,9 @@ its top at the height its objects rest at, its front towards the agent ALFRED op
 back until it keeps a robot radius clear of every free cell (the expert walked there).  The
 expert's own actions are measurements too: its doors swing clear of where it stood (doors.py)
 and what it touched was in its view (sightlines.py).  Floor that ALFRED cannot reach and no
-receptacle covers gets a low visible filler, so the house blocks every robot where ALFRED's
-blocked it; beside free floor the filler stands back as far as the grid allows (shell.py).  Ids are ALFRED's own objectIds, so a plan's ids name scene ids directly.
+receptacle covers becomes solid blocks, so the house blocks every robot where ALFRED's blocked
+it; a block's face beside free floor lies where the grid says the unknown furniture's edge must
+(blocks.py).  Ids are ALFRED's own objectIds, so a plan's ids name scene ids directly.
 """
 from __future__ import annotations
 
@@ -24,9 +25,10 @@ from prompter_common import vocabulary as V
 from ..world import builder, placement
 from ..world.scene import AgentStart, Episode, Receptacle, Scene, SceneObject
 from . import doors, frames, poses, sightlines
+from .blocks import CLEAR
 from .data import AlfredRoot, FloorPlan, bare_trajectory, error, parse_id
 from .items import SHAPE, Item, clip, dims, sliver
-from .shell import CLEAR, shell
+from .shell import shell
 
 SINK_DEPTH = 0.12          # an empty sink's basin below the counter top, m
 SINK_MAX = 0.15            # the deepest a sink's floor lies below its rim, m

@@ -4,7 +4,7 @@ ALFRED's expert only interacts with objects in view, so each interaction is also
 the straight line from THOR's camera at the expert's pose to the object crossed nothing solid.
 Our per-class boxes are guesses (a TV stand grown over a side table, a dresser's top slab over
 its lower shelf), so where a box cuts such a line it gives up the side that faces the camera,
-and a filler column on such a line is left out.  Boxes that are not the object's own receptacle
+and a block of the shell on such a line is lowered or left out (blocks.py).  Boxes that are not the object's own receptacle
 are cut; the object's own cabinet or bin keeps its body and lets the line in through its
 opening instead (a taller door opening, a lower rim).
 """
@@ -103,7 +103,7 @@ def _cut(r: Receptacle, line: Line, span) -> bool:
 
 def clear(recs: List[Receptacle], objects: List[SceneObject], traj: dict) -> List[Line]:
     """Cut every receptacle that blocks one of the expert's lines of sight; returns the lines (the
-    shell leaves its fillers off them)."""
+    shell keeps its blocks off them)."""
     by_id = {o.id: o for o in objects}
     lines = expert_lines(traj, by_id)
     for oid, line in lines:
@@ -166,9 +166,3 @@ def _fit_opening(r: Receptacle, line: Line) -> None:
         if z_in < r.z + sz - 1e-6 and z_in - MARGIN > floor + 0.05:   # through the wall, not over it
             top = round(z_in - MARGIN - r.z, 4)
             r.size, r.cavity = (sx, sy, top), (round(floor - r.z, 4), top)
-
-
-def blocks(lines: List[Line], x: float, y: float, side: float, height: float) -> bool:
-    """Whether a filler column centred at (x, y) would cut one of the lines."""
-    box = (x - side / 2, y - side / 2, 0.0, x + side / 2, y + side / 2, height)
-    return any(crossing(line, box) is not None for line in lines)
