@@ -22,8 +22,8 @@ def room_type(floor_plan: str) -> str:
 
 
 def shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[List[Wall], List[Room]]:
-    """Walls around everything known, and solid blocks over the blocked points that no receptacle
-    covers or stands close enough to to keep ALFRED's agent off."""
+    """Walls around everything known, and solid blocks over the blocked points that no object or
+    receptacle covers and no receptacle stands close enough to to keep ALFRED's agent off."""
     pts = [tuple(q) for q in free] + [(r.x, r.y) for r in recs] + [(o.x, o.y) for o in objects]
     xs, ys = [q[0] for q in pts], [q[1] for q in pts]
     x0, y0 = min(xs) - MARGIN, min(ys) - MARGIN
@@ -32,15 +32,23 @@ def shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[Lis
     covered = [builder.footprint(r) for r in recs]
     standing = [builder.footprint(r) for r in recs if r.z < BODY]
     g = frames.GRID
+    # An object lying where ALFRED's agent could not stand (a bat in a corner, a floor lamp) is
+    # known: no block is built over it, and what kept the agent off may have been the object.
+    held = set()
+    for o in objects:
+        reach = g / 2 + builder.object_radius(o.cls)
+        held |= {(i, j) for i in range(math.ceil((o.x - reach) / g), math.floor((o.x + reach) / g) + 1)
+                 for j in range(math.ceil((o.y - reach) / g), math.floor((o.y + reach) / g) + 1)}
     blocked, near = set(), set()
     for j in range(math.ceil(y0 / g), math.floor(y1 / g) + 1):
         for i in range(math.ceil(x0 / g), math.floor(x1 / g) + 1):
             x, y = i * g, j * g
             if (i, j) in fp.free or not (x0 < x < x1 and y0 < y < y1):
                 continue
-            if any(_gap(f, x, y) <= COVER for f in covered) or \
+            if (i, j) in held or any(_gap(f, x, y) <= COVER for f in covered) or \
                     any(_gap(f, x, y) < blocks.AGENT_R - 0.01 for f in standing):
-                near.add((i, j))            # a receptacle is there, or already keeps ALFRED's agent off
+                near.add((i, j))            # a receptacle or an object is there, or a receptacle
+                                            # already keeps ALFRED's agent off
             else:
                 blocked.add((i, j))
     walls += [_wall(b) for b in blocks.solid(blocked, fp.free, near, lines)]
