@@ -16,6 +16,7 @@ from prompter_common.profile import RobotProfile
 from prompter_common.task_templates import Task, expand
 from prompter_mapping.semantic_map import SemanticMap
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, plan_matches
+from prompter_sim_bridge.feasible import infeasible
 from prompter_sim_bridge.goals import enclosed_classes, evaluate
 from prompter_sim_bridge.world.depth_sensor import DepthSensor
 from prompter_sim_bridge.world.scene import Scene
@@ -72,6 +73,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     world = world or World(profile, depth_sensor=DepthSensor() if depth == "sensor" else None)
     t0 = time.perf_counter()
     obs = world.reset(scene)
+    cannot = infeasible(world)                 # of the scene as it starts, as the sim node says it
     ep = world.scene.episode
     truth = expand(Task(ep.task_type, ep.object, ep.parent, ep.mrecep, ep.toggle, ep.sliced))
     parsed = truth
@@ -108,7 +110,8 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
               "conditions_total": goal.total, "steps": world.obs.steps, "expert_steps": ep.expert_len,
               "failed_actions": world.obs.failed_actions, "collisions": world.collisions,
               "enclosed_classes": enclosed_classes(world.scene), "task_type": ep.task_type, "reason": reason,
-              "plan_correct": plan_matches(_fields(parsed), _fields(truth)), "wall_s": time.perf_counter() - t0}
+              "plan_correct": plan_matches(_fields(parsed), _fields(truth)), "infeasible": cannot,
+              "wall_s": time.perf_counter() - t0}
     if own:
         world.close()
     return record

@@ -105,7 +105,8 @@ def run_episode(node, episode_id: str, instructions: str = "goal", episode_timeo
               "steps": ev.steps, "expert_steps": ev.expert_steps, "failed_actions": ev.failed_actions,
               "collisions": ev.collisions, "enclosed_classes": list(ev.enclosed_classes),
               "controller_success": result.success, "reason": result.reason, "plan": plan,
-              "plan_correct": plan_matches(plan, truth), "wall_s": time.monotonic() - t0, "follow_s": follow_s}
+              "plan_correct": plan_matches(plan, truth), "infeasible": ev.infeasible,
+              "wall_s": time.monotonic() - t0, "follow_s": follow_s}
     record["failure_mode"] = failure_mode(record)
     return record
 

@@ -10,7 +10,9 @@ the episode's record holds, never guessed.
   with more failed interactions than blocked moves;
 - collision: the failure limit, reached mostly by blocked moves;
 - other: anything else (all subtasks done yet the goal unmet, the step limit);
-- run error: the graph failed (a node died, a timeout), not the agent.
+- run error: the graph failed (a node died, a timeout), not the agent;
+- infeasible for this body: the robot's body cannot follow the expert at all (feasible.py), so
+  the episode says nothing about the agent; counted apart, before every other category.
 """
 from __future__ import annotations
 
@@ -18,8 +20,9 @@ import re
 from collections import Counter
 from typing import Dict, Iterable, Optional
 
+INFEASIBLE = "infeasible for this body"
 CATEGORIES = ("goal object not found", "interaction failure", "collision", "object in a closed receptacle",
-              "language error", "other", "run error")
+              "language error", "other", "run error", INFEASIBLE)
 PLAN_FIELDS = ("task_type", "object_target", "parent_target", "mrecep_target", "toggle_target", "sliced")
 MAX_FAILURES = 10          # ALFRED's limit of failed actions per episode (the sim's default)
 _SEARCHED = re.compile(r"searched everywhere for (\w+)")
@@ -36,6 +39,8 @@ def failure_mode(record: Dict, max_failures: int = MAX_FAILURES) -> Optional[str
         return None
     if record.get("error"):
         return "run error"
+    if record.get("infeasible"):
+        return INFEASIBLE
     reason = record.get("reason", "")
     if reason.startswith("language:") or record.get("plan_correct") is False:
         return "language error"

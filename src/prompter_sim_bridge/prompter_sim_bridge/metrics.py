@@ -22,11 +22,15 @@ METRICS = ("SR", "GC", "PLWSR", "PLWGC")
 
 
 def summarize(records: Iterable[dict]) -> Dict[str, float]:
-    """The four metrics in percent, plus the episode count ``n``."""
+    """The four metrics in percent, plus the episode count ``n``, how many of them the robot's
+    body cannot follow the expert through (``infeasible``; they count as failures) and the SR
+    of the rest (``SR_feasible``)."""
     recs: List[dict] = list(records)
     n = len(recs)
     if n == 0:
-        return {"n": 0, **{m: 0.0 for m in METRICS}}
+        return {"n": 0, **{m: 0.0 for m in METRICS}, "infeasible": 0, "SR_feasible": 0.0}
+    feasible = [r for r in recs if not r.get("infeasible")]
+    sr_feasible = 100.0 * sum(1 for r in feasible if r.get("success")) / max(len(feasible), 1)
     succ = met = total = plw_s = plw_gc = weight = 0.0
     for r in recs:
         s = 1.0 if r.get("success") else 0.0
@@ -39,7 +43,8 @@ def summarize(records: Iterable[dict]) -> Dict[str, float]:
         plw_gc += gc * eff * expert
         weight += expert
     return {"n": n, "SR": 100.0 * succ / n, "GC": 100.0 * met / max(total, EPS),
-            "PLWSR": 100.0 * plw_s / max(weight, EPS), "PLWGC": 100.0 * plw_gc / max(weight, EPS)}
+            "PLWSR": 100.0 * plw_s / max(weight, EPS), "PLWGC": 100.0 * plw_gc / max(weight, EPS),
+            "infeasible": n - len(feasible), "SR_feasible": sr_feasible}
 
 
 def task_type(record: dict) -> str:
@@ -68,5 +73,8 @@ def run_summary(records: List[dict], config: dict, steps_per_s: float, wall_s: f
 
 
 def line(summary: Dict[str, float]) -> str:
-    """``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``"""
-    return " ".join(f"{m} {summary[m]:.2f}" for m in METRICS) + f" ({summary['n']} episodes)"
+    """``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``, and where the body cannot follow
+    the expert in some, ``(N episodes; K infeasible for this body, SR e.ee on the rest)``."""
+    out = " ".join(f"{m} {summary[m]:.2f}" for m in METRICS) + f" ({summary['n']} episodes"
+    k = summary.get("infeasible", 0)
+    return out + (f"; {k} infeasible for this body, SR {summary['SR_feasible']:.2f} on the rest)" if k else ")")

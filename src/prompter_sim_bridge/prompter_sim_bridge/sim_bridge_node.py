@@ -25,7 +25,7 @@ from prompter_common.camera import yaw_to_quaternion
 from prompter_common.ros.conversions import ImageError, camera_info, from_image, pose_stamped, to_image
 from prompter_common.ros.node_support import FRAMES, LATCHED, ConfigError, choice, declare, declare_profile, main_for, switch
 
-from . import episodes, goals
+from . import episodes, feasible, goals
 from .world.depth_sensor import DepthSensor
 from .world.world import ACTIONS, World
 
@@ -47,6 +47,7 @@ class SimBridgeNode(Node):
         sensor = switch(self, "depth_sensor")
         self.world = World(self.profile, depth_sensor=DepthSensor() if sensor == "on" else None)
         self.episode_id = ""
+        self.infeasible = ""                 # feasible.py, of the episode loaded
         self.lock = threading.Lock()  # one action at a time: the world is not re-entrant
 
         self.pub_rgb = self.create_publisher(Image, "camera/color/image_raw", FRAMES)
@@ -114,6 +115,7 @@ class SimBridgeNode(Node):
                 response.success, response.message = False, f"could not load {request.episode_id!r}: {e}"
                 return response
             obs = self.world.reset(scene)
+            self.infeasible = feasible.infeasible(self.world)   # of the scene as it starts
             self.episode_id = request.episode_id
             response.success, response.message = True, f"episode {request.episode_id} loaded"
             response.instruction = scene.episode.instruction
@@ -174,6 +176,7 @@ class SimBridgeNode(Node):
             response.collisions = self.world.collisions
             response.enclosed_classes = goals.enclosed_classes(scene)
             response.expert_steps = ep.expert_len
+            response.infeasible = self.infeasible
             response.message = f"{goal.met}/{goal.total} goal conditions"
             response.ground_truth = TaskPlan(task_type=ep.task_type, object_target=ep.object,
                                              parent_target=ep.parent, mrecep_target=ep.mrecep,

@@ -24,9 +24,10 @@ from prompter_common import vocabulary as V
 
 from ..world import builder, placement
 from ..world.scene import AgentStart, Episode, Receptacle, Scene, SceneObject
+from ..world.world import NAVIGATION_ACTIONS
 from . import doors, frames, poses, sightlines
 from .blocks import CLEAR
-from .data import AlfredRoot, FloorPlan, bare_trajectory, error, parse_id
+from .data import AlfredRoot, FloorPlan, bare_trajectory, error, expert_poses, parse_id
 from .items import SHAPE, Item, clip, dims, sliver
 from .shell import shell
 
@@ -104,7 +105,7 @@ def scene_of(traj: dict, fp: FloorPlan, ann: dict, episode_id: str) -> Scene:
                  high_descs=[h.strip() for h in ann.get("high_descs", [])], room_type=rooms[0].room_type,
                  object=pp["object_target"], parent=pp["parent_target"], mrecep=pp["mrecep_target"],
                  toggle=pp["toggle_target"], sliced=bool(pp["object_sliced"]),
-                 expert_len=len(traj["plan"]["low_actions"]))
+                 expert_len=len(traj["plan"]["low_actions"]), expert_poses=_interaction_poses(traj))
     return Scene(rooms=rooms, walls=walls, receptacles=recs, objects=objects + lamps,
                  agent=AgentStart(ax, ay, frames.thor_yaw_to_map(init["rotation"]), float(init["horizon"])),
                  episode=ep)
@@ -480,3 +481,13 @@ def _initial_states(traj, recs, objects) -> None:
         for o in objects:
             if o.cls in V.CLEANABLE and o.cls in ("Bowl", "Cup", "Mug", "Pan", "Plate", "Pot"):
                 o.dirty = True
+
+
+def _interaction_poses(traj) -> List[Tuple[float, float]]:
+    """Map (x, y) of the expert before each of its interactions."""
+    poses, out = expert_poses(traj), []
+    for k, a in enumerate(traj["plan"]["low_actions"]):
+        if a["api_action"]["action"] not in NAVIGATION_ACTIONS:
+            x, y, _ = frames.thor_to_map(poses[k][0], 0.0, poses[k][1])
+            out.append((round(x, 4), round(y, 4)))
+    return out

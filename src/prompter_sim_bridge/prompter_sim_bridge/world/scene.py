@@ -90,6 +90,8 @@ class Episode:
     toggle: str = ""
     sliced: bool = False
     expert_len: int = 0                  # L* of the path-length-weighted metrics (0 = unknown)
+    # Map (x, y) the expert interacted from (ALFRED's plans): what a body must reach (feasible.py).
+    expert_poses: List[Tuple[float, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -139,7 +141,7 @@ def _make(kind, d: dict):
     if unknown:
         raise ValueError(f"{kind.__name__}: unknown key(s) {', '.join(unknown)}")
     d = dict(d)
-    for key in ("polygon", "doorways"):          # JSON turns tuples into lists; keep them tuples
+    for key in ("polygon", "doorways", "expert_poses"):   # JSON turns tuples into lists; keep them tuples
         if d.get(key) is not None:
             d[key] = [tuple(pt) for pt in d[key]]
     for key in ("size", "cavity"):
