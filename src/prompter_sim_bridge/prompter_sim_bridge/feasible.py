@@ -6,8 +6,8 @@ body", apart from the agent's own failures. The test is lenient (it excuses the 
 no policy could succeed): for every pose the expert interacted from, some point within one
 step of it must be reachable from the start by the robot's own moves (steps of ``base.step``
 along the axes, the sweep clear, sampled as MoveAhead samples it; as in the world, a start
-where the body overlaps furniture can still be left). Episodes without an expert path (procedural scenes, built
-for the largest shipped body) are always feasible.
+where the body overlaps furniture can still be left). Episodes without an expert path
+(procedural scenes, built for the largest shipped body) are always feasible.
 """
 from __future__ import annotations
 

@@ -1,7 +1,8 @@
 """``prompter-sim-show --episode ID --out FILE.png``: the scene from above, and what the robot sees.
 
-Left: walls (solid blocks filled: dark as tall as a wall, light low), receptacles (footprints, labelled), objects (dots, labelled; hollow when inside a
-closed container) and the start pose. Right: the first camera frame at the start pose.
+Left: walls (solid blocks filled: dark as tall as a wall, light low), receptacles (footprints,
+labelled), objects (dots, labelled; hollow when inside a closed container) and the start pose.
+Right: the first camera frame at the start pose.
 """
 from __future__ import annotations
 

@@ -30,7 +30,8 @@ NEAR = 0.04                # a face with only a receptacle's points beyond stops
 MIN_T = 0.08               # the thinnest a block is drawn (a one-point strip between free floor), m
 LOW = 0.5                  # unexplained furniture beside the floor ALFRED walked: a bench's height, m
 TALL = 2.5                 # points this far from anything known are beyond the room: a wall's height, m
-DEEP = 3                   # ... "this far": grid steps (Chebyshev) from every free or receptacle point
+DEEP = 3                   # ... "this far": at least this many grid steps (Chebyshev) from every
+                           # free point and every receptacle's or object's
 
 
 def patches(cells: Iterable[Cell]) -> List[Set[Cell]]:
@@ -53,8 +54,8 @@ def patches(cells: Iterable[Cell]) -> List[Set[Cell]]:
 
 
 def cover(cells: Set[Cell]) -> List[Rect]:
-    """Split cells into rectangles, the largest first, so no two of them form a rectangle together
-    more often than a greedy cover must."""
+    """Split cells into rectangles, each time the largest that is left (a greedy cover: few
+    rectangles, not always the fewest)."""
     left, out = set(cells), []
     while left:
         i0, j0 = min(i for i, _ in left), min(j for _, j in left)

@@ -23,7 +23,7 @@ def room_type(floor_plan: str) -> str:
 
 def shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[List[Wall], List[Room]]:
     """Walls around everything known, and solid blocks over the blocked points that no object or
-    receptacle covers and no receptacle stands close enough to to keep ALFRED's agent off."""
+    receptacle covers and that no receptacle already keeps ALFRED's agent off."""
     pts = [tuple(q) for q in free] + [(r.x, r.y) for r in recs] + [(o.x, o.y) for o in objects]
     xs, ys = [q[0] for q in pts], [q[1] for q in pts]
     x0, y0 = min(xs) - MARGIN, min(ys) - MARGIN

@@ -4,9 +4,9 @@ ALFRED's expert only interacts with objects in view, so each interaction is also
 the straight line from THOR's camera at the expert's pose to the object crossed nothing solid.
 Our per-class boxes are guesses (a TV stand grown over a side table, a dresser's top slab over
 its lower shelf), so where a box cuts such a line it gives up the side that faces the camera,
-and a block of the shell on such a line is lowered or left out (blocks.py).  Boxes that are not the object's own receptacle
-are cut; the object's own cabinet or bin keeps its body and lets the line in through its
-opening instead (a taller door opening, a lower rim).
+and a block of the shell on such a line is lowered or left out (blocks.py).  Boxes that are
+not the object's own receptacle are cut; the object's own cabinet or bin keeps its body and
+lets the line in through its opening instead (a taller door opening, a lower rim).
 """
 from __future__ import annotations
 
