@@ -11,7 +11,6 @@ where the body overlaps furniture can still be left). Episodes without an expert
 """
 from __future__ import annotations
 
-import math
 from typing import Set, Tuple
 
 MAX_POINTS = 40000         # the most floor points one check visits (a 50 m x 50 m house)
@@ -25,31 +24,23 @@ def infeasible(world) -> str:
     if not poses:
         return ""
     a = scene.agent
-    try:
-        reached = _reachable(world, a.x, a.y)
-        step = world.profile.base.step
-        for k, (x, y) in enumerate(poses):
-            i, j = round((x - a.x) / step), round((y - a.y) / step)
-            if not any((i + di, j + dj) in reached for di in (-1, 0, 1) for dj in (-1, 0, 1)):
-                return f"no floor the body reaches within one step of the expert's pose {k + 1} ({x:.2f}, {y:.2f})"
-        return ""
-    finally:
-        world.collision_at(world.x, world.y)          # the robot back where it stands
+    reached = _reachable(world, a.x, a.y)
+    step = world.profile.base.step
+    for k, (x, y) in enumerate(poses):
+        i, j = round((x - a.x) / step), round((y - a.y) / step)
+        if not any((i + di, j + dj) in reached for di in (-1, 0, 1) for dj in (-1, 0, 1)):
+            return f"no floor the body reaches within one step of the expert's pose {k + 1} ({x:.2f}, {y:.2f})"
+    return ""
 
 
 def _reachable(world, x0: float, y0: float) -> Set[Tuple[int, int]]:
-    step, r = world.profile.base.step, world.profile.base.radius
-    n = max(1, math.ceil(step / r))
+    step = world.profile.base.step
     seen, todo = {(0, 0)}, [(0, 0)]
     while todo and len(seen) < MAX_POINTS:
         i, j = todo.pop()
         for nb in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-            if nb in seen:
-                continue
-            xa, ya = x0 + i * step, y0 + j * step
-            xb, yb = x0 + nb[0] * step, y0 + nb[1] * step
-            if all(world.collision_at(xa + (xb - xa) * k / n, ya + (yb - ya) * k / n) is None
-                   for k in range(1, n + 1)):
+            if nb not in seen and world.sweep_hit(x0 + i * step, y0 + j * step,
+                                                  x0 + nb[0] * step, y0 + nb[1] * step) is None:
                 seen.add(nb)
                 todo.append(nb)
     return seen

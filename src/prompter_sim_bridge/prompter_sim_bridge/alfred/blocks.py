@@ -132,7 +132,7 @@ def _boxes(patch: Set[Cell], free, near, lines, height: float) -> List[Box]:
     out: List[Box] = []
     for rect in cover(patch):
         box = extent(rect, free, near)
-        h = next((h for h in (height, LOW) if h <= height and not _cuts(lines, box, h)), None)
+        h = next((h for h in sorted({height, LOW}, reverse=True) if not _cuts(lines, box, h)), None)
         if h is not None:
             out.append(box + (h,))
             continue

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import math
 import sys
 from dataclasses import asdict, dataclass
 from typing import Dict, Iterable, List, Optional, Set, Tuple
@@ -68,8 +67,6 @@ def reachable(world: World, fp: FloorPlan) -> Set[Tuple[int, int]]:
     """The largest connected set of the floor plan's free cells that the robot's body fits on,
     two neighbours joined when the sweep between them is clear (sampled as MoveAhead does)."""
     fits = {c for c in fp.free if world.collision_at(*_xy(c)) is None}
-    r = world.profile.base.radius
-    n = max(1, math.ceil(GRID / r))
     best: Set[Tuple[int, int]] = set()
     left = set(fits)
     while left:
@@ -80,9 +77,7 @@ def reachable(world: World, fp: FloorPlan) -> Set[Tuple[int, int]]:
             for nb in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
                 if nb not in left:
                     continue
-                (x0, y0), (x1, y1) = _xy((i, j)), _xy(nb)
-                if all(world.collision_at(x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n) is None
-                       for k in range(1, n)):
+                if world.sweep_hit(*_xy((i, j)), *_xy(nb)) is None:
                     left.discard(nb)
                     comp.add(nb)
                     todo.append(nb)

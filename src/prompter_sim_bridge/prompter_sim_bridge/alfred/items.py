@@ -1,6 +1,7 @@
 """A receptacle while the rebuild sizes it, and the geometry every sizing rule shares."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
@@ -70,3 +71,8 @@ def clip(rect, anchor, free, clear=CLEAR):
 
 def sliver(rect) -> bool:
     return (rect[2] - rect[0]) * (rect[3] - rect[1]) < SLIVER
+
+
+def gap(a, b) -> float:
+    """Distance between two axis-aligned rectangles (x0, y0, x1, y1); 0 when they touch or overlap."""
+    return math.hypot(max(a[0] - b[2], b[0] - a[2], 0.0), max(a[1] - b[3], b[1] - a[3], 0.0))

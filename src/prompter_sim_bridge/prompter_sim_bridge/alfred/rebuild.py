@@ -28,7 +28,7 @@ from ..world.world import NAVIGATION_ACTIONS
 from . import doors, frames, poses, sightlines
 from .blocks import CLEAR
 from .data import AlfredRoot, FloorPlan, bare_trajectory, error, expert_poses, parse_id
-from .items import SHAPE, Item, clip, dims, sliver
+from .items import SHAPE, Item, clip, dims, gap, sliver
 from .shell import shell
 
 SINK_DEPTH = 0.12          # an empty sink's basin below the counter top, m
@@ -335,19 +335,14 @@ def _sink_into_counters(recs: List[Receptacle], items: Dict[str, Item]) -> None:
             continue
         a = _footprint(s)
         c = next((c for c in counters if builder.overlap(a, _footprint(c))), None) or \
-            min(counters, key=lambda c: _gap(a, _footprint(c)))
-        if _gap(a, _footprint(c)) > 1.0:
+            min(counters, key=lambda c: gap(a, _footprint(c)))
+        if gap(a, _footprint(c)) > 1.0:
             continue
         top = c.z + builder.recep_size(c)[2]
         rests = [o.z - builder.object_half_height(o.cls) for o in items[s.id].objects]
         floor = min(rests) if rests else top - SINK_DEPTH
         floor = min(max(floor, top - SINK_MAX), top - 0.06)
         s.z, s.size, s.cavity = 0.0, (s.size[0], s.size[1], round(top, 4)), (round(floor, 4), round(top, 4))
-
-
-def _gap(a, b) -> float:
-    """Distance between two axis-aligned rectangles (0 when they touch or overlap)."""
-    return math.hypot(max(a[0] - b[2], b[0] - a[2], 0.0), max(a[1] - b[3], b[1] - a[3], 0.0))
 
 
 def _onto_counters(recs: List[Receptacle]) -> None:

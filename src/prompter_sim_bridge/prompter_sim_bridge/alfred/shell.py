@@ -10,6 +10,7 @@ from ..world import builder
 from ..world.scene import Room, Wall
 from . import blocks, frames
 from .data import FloorPlan
+from .items import gap
 
 COVER = 0.05               # a point this close to a receptacle's footprint is that receptacle's, m
 BODY = 1.5                 # a receptacle lower than this hits ALFRED's agent (its body is 1.55 m tall), m
@@ -45,8 +46,8 @@ def shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[Lis
             x, y = i * g, j * g
             if (i, j) in fp.free or not (x0 < x < x1 and y0 < y < y1):
                 continue
-            if (i, j) in held or any(_gap(f, x, y) <= COVER for f in covered) or \
-                    any(_gap(f, x, y) < blocks.AGENT_R - 0.01 for f in standing):
+            if (i, j) in held or any(gap(f, (x, y, x, y)) <= COVER for f in covered) or \
+                    any(gap(f, (x, y, x, y)) < blocks.AGENT_R - 0.01 for f in standing):
                 near.add((i, j))            # a receptacle or an object is there, or a receptacle
                                             # already keeps ALFRED's agent off
             else:
@@ -54,11 +55,6 @@ def shell(fp: FloorPlan, free, recs, objects, floor_plan, lines=()) -> Tuple[Lis
     walls += [_wall(b) for b in blocks.solid(blocked, fp.free, near, lines)]
     room = Room("room", room_type(floor_plan), [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
     return walls, [room]
-
-
-def _gap(f, x: float, y: float) -> float:
-    """Distance from (x, y) to the rectangle f = (x0, y0, x1, y1)."""
-    return math.hypot(max(f[0] - x, x - f[2], 0.0), max(f[1] - y, y - f[3], 0.0))
 
 
 def _wall(box) -> Wall:

@@ -150,18 +150,14 @@ class World:
 
     # -- navigation -------------------------------------------------------------------------
     def _MoveAhead(self):
-        step, r = self.profile.base.step, self.profile.base.radius
-        # Sample the sweep at most one radius apart so no obstacle fits between two samples.
-        n = max(1, math.ceil(step / r))
-        for k in range(1, n + 1):
-            x = self.x + math.cos(self.yaw) * step * k / n
-            y = self.y + math.sin(self.yaw) * step * k / n
-            hit = self.collision_at(x, y)
-            if hit:
-                self._place_robot(self.x, self.y)
-                self.collisions += 1
-                return R.BLOCKED, f"MoveAhead blocked by {hit}"
+        step = self.profile.base.step
+        x, y = self.x + math.cos(self.yaw) * step, self.y + math.sin(self.yaw) * step
+        hit = self.sweep_hit(self.x, self.y, x, y)
+        if hit:
+            self.collisions += 1
+            return R.BLOCKED, f"MoveAhead blocked by {hit}"
         self.x, self.y = x, y
+        self._place_robot(x, y)
         return R.OK, ""
 
     def _RotateLeft(self):
@@ -207,6 +203,20 @@ class World:
         kw = {} if link is None else {"linkIndexB": link}
         pts = p.getClosestPoints(self.robot, body, 0.0, physicsClientId=self.client, **kw)
         return any(pt[8] < -CONTACT_EPS for pt in pts)
+
+    def sweep_hit(self, x0, y0, x1, y1) -> Optional[str]:
+        """What the robot would hit driving straight from (x0, y0) to (x1, y1), or None (the
+        start itself is not tested); leaves the robot where it stands."""
+        # Sample the sweep at most one radius apart so no obstacle fits between two samples.
+        n = max(1, math.ceil(round(math.hypot(x1 - x0, y1 - y0), 9) / self.profile.base.radius))
+        try:
+            for k in range(1, n + 1):
+                hit = self.collision_at(x0 + (x1 - x0) * k / n, y0 + (y1 - y0) * k / n)
+                if hit:
+                    return hit
+            return None
+        finally:
+            self._place_robot(self.x, self.y)
 
     def collision_at(self, x, y) -> Optional[str]:
         """What the robot cylinder would penetrate at (x, y), or None; leaves the robot there."""
