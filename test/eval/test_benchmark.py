@@ -5,6 +5,7 @@ import os
 import pytest
 
 from prompter_eval import benchmark, compare
+from prompter_eval.run_log import RunLog
 
 IDS = ["procedural/room/pick_and_place_simple/1", "procedural/room/look_at_obj_in_light/0"]
 
@@ -63,13 +64,6 @@ def test_benchmark_writes_every_episode_once_and_resumes(tmp_path, capsys):
     assert (tmp_path / "out" / "episodes.jsonl").read_text().splitlines() == lines
 
 
-def test_resume_skips_a_line_cut_by_a_crash(tmp_path, capsys):
-    (tmp_path / "episodes.jsonl").write_text(json.dumps({"episode": IDS[0], "success": True}) + '\n{"episode": "x", "succ')
-    results = benchmark.Results(tmp_path, resume=True)
-    assert results.done == {IDS[0]}
-    assert "unreadable line skipped" in capsys.readouterr().err
-
-
 class _Bar:
     def update(self, n):
         pass
@@ -94,7 +88,7 @@ def test_a_killed_controller_marks_its_episode_and_the_run_goes_on(tmp_path):
     todo = queue.Queue()
     for eid in (long_one, IDS[0]):
         todo.put(eid)
-    results = benchmark.Results(tmp_path, resume=False)
+    results = RunLog(tmp_path, {})
     worker = benchmark.Worker(0, node_parameters(None, {}, {"sim_bridge": {"scenes": "procedural"}}), todo, results,
                               args, _Bar(), threading.Event())
     worker.start()

@@ -2,7 +2,7 @@
 
 Each worker owns one graph (the six nodes as processes) in its own ROS_DOMAIN_ID and a client
 node in the same domain; episodes are handed out in the set's listed order.  Every finished
-episode is appended to ``OUT/episodes.jsonl`` at once (``--resume`` skips those), a node that
+episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a node that
 died marks its episode as an error with the reason and its graph is restarted, and the run
 ends with ``OUT/summary.json``, ``OUT/report.md`` and the line
 ``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``.  Each episode's final map picture is
@@ -36,39 +36,14 @@ from prompter_sim_bridge import episodes, failure_modes, metrics
 
 from . import episode_args as EA
 from .recorder import DEFAULT_TOPICS, Recorder
+from .run_log import RunError, RunLog, describe
 from .run_episode import Cancelled, call, run_episode
 
 DOMAIN_BASE = 100          # worker k runs in ROS_DOMAIN_ID base + k (the test suite uses 20..99)
 
 
-class Results:
-    """``episodes.jsonl``: one line per finished episode, flushed as it is written."""
-
-    def __init__(self, out: Path, resume: bool):
-        self.path = out / "episodes.jsonl"
-        self.lock = threading.Lock()
-        self.records: List[dict] = []
-        if self.path.exists():
-            if not resume:
-                raise FileExistsError(f"{self.path} exists: pass --resume to continue that run, or another --out")
-            for n, text in enumerate(self.path.read_text().splitlines(), 1):
-                if text.strip():
-                    try:
-                        self.records.append(json.loads(text))
-                    except json.JSONDecodeError:      # a line cut by a crash mid-write: that episode reruns
-                        print(f"prompter-benchmark: {self.path}:{n}: unreadable line skipped", file=sys.stderr)
-        self.done = {r["episode"] for r in self.records}
-
-    def add(self, record: dict) -> None:
-        with self.lock:
-            with open(self.path, "a") as f:
-                f.write(json.dumps(record) + "\n")
-            self.records.append(record)
-            self.done.add(record["episode"])
-
-
 class Worker(threading.Thread):
-    def __init__(self, k: int, parameters: dict, todo: "queue.Queue[str]", results: Results, args, bar, stop):
+    def __init__(self, k: int, parameters: dict, todo: "queue.Queue[str]", results: RunLog, args, bar, stop):
         super().__init__(name=f"worker-{k}", daemon=True)
         self.k, self.parameters, self.todo, self.results, self.args, self.bar, self.stop = \
             k, parameters, todo, results, args, bar, stop
@@ -234,6 +209,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="benchmark_out")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
+    ap.add_argument("--retry-errors", action="store_true",
+                    help="with --resume: run again the episodes that ended in a run error (a node died, a timeout)")
     ap.add_argument("--record", action="store_true", help="write each episode's topics to OUT/recordings/*.mcap")
     ap.add_argument("--record-topics", default=",".join(DEFAULT_TOPICS), type=lambda t: [x for x in t.split(",") if x],
                     help="comma-separated topics for --record (default: camera, poses, map grids, controller)")
@@ -248,13 +225,18 @@ def main(argv=None) -> int:
     args.instructions = sets.get("instructions", "goal")
     scenes, split = EA.scenes(args), EA.split(args)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if args.retry_errors and not args.resume:
+        ap.error("--retry-errors goes with --resume")
     try:
         ids = EA.episode_ids(args)
-        results = Results(out, args.resume)
-    except (episodes.EpisodeError, OSError) as e:
+        results = RunLog(out, describe("prompter-benchmark", scenes, split, ids, sets, args.params),
+                         args.resume, args.retry_errors)
+    except (episodes.EpisodeError, OSError, RunError) as e:
         print(f"prompter-benchmark: {e}", file=sys.stderr)
         return 2
+    if results.torn:
+        print(f"prompter-benchmark: {results.path}: a line cut by a crash was removed; that episode runs again",
+              file=sys.stderr)
     config = {"scenes": scenes, "split": split, "sets": sets, "params": args.params, "episodes": len(ids)}
     root = os.path.abspath(args.alfred_root) if args.alfred_root else ""
     extra = {"sim_bridge": {"scenes": scenes, "alfred_root": root}}

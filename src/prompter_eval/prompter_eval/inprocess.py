@@ -26,6 +26,8 @@ from prompter_controller.policy import Frame, MapView, Policy, PolicyParams
 from prompter_controller.episode_loop import run_policy
 from prompter_controller.switch_params import policy_params
 
+from .run_log import RunError, RunLog, describe
+
 
 # the switches the semantic map node reads (each named as the map core's own argument)
 MAP_SWITCHES = tuple(k for k, s in SWITCHES.items() if s.node == "semantic_map")
@@ -144,7 +146,14 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None,
                     help="a directory: episodes.jsonl as they finish, then summary.json (the benchmark's layout, "
                          "which prompter-benchmark-compare reads)")
+    ap.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
+    ap.add_argument("--retry-errors", action="store_true",
+                    help="with --resume: run again the episodes whose records hold a run error")
     a = ap.parse_args(argv)
+    if (a.resume or a.retry_errors) and not a.out:
+        ap.error("--resume and --retry-errors need --out")
+    if a.retry_errors and not a.resume:
+        ap.error("--retry-errors goes with --resume")
     try:
         sets = parse_sets(a.set)
         unsupported = set(sets) & set(NOT_IN_PROCESS)
@@ -161,6 +170,14 @@ def main(argv=None) -> int:
     except (SwitchError, ProfileError, episodes.EpisodeError) as e:
         print(f"prompter-inprocess: {e}", file=sys.stderr)
         return 2
+    log = None
+    if a.out:
+        try:
+            log = RunLog(Path(a.out), describe("prompter-inprocess", EA.scenes(a), EA.split(a), ids, sets),
+                         a.resume, a.retry_errors)
+        except (OSError, RunError) as e:
+            print(f"prompter-inprocess: {e}", file=sys.stderr)
+            return 2
     params = policy_params(lambda key: value(sets, key))
     collocation = default_collocation() if params.search == "llm" else None
     parser = None
@@ -172,26 +189,23 @@ def main(argv=None) -> int:
         from prompter_perception.vision.model import Perceiver
         perceiver = Perceiver(profile)
     depth = sets.get("depth", "")
-    world, records = World(profile, depth_sensor=DepthSensor() if depth == "sensor" else None), []
-    if a.out:
-        Path(a.out).mkdir(parents=True, exist_ok=True)
-    out = open(Path(a.out) / "episodes.jsonl", "w") if a.out else None
+    world = World(profile, depth_sensor=DepthSensor() if depth == "sensor" else None)
+    records = [r for r in log.records if r["episode"] in set(ids)] if log else []
     t0 = time.monotonic()
     try:
         for eid in ids:
+            if log and eid in log.done:
+                continue
             rec = run(source.load(eid), profile, params, world=world, collocation=collocation, parser=parser,
                       instructions=value(sets, "instructions"), perceiver=perceiver,
                       stable_ids=value(sets, "instance_ids") == "stable",
                       map_params={k: float(sets[k]) for k in MAP_SWITCHES if k in sets}, depth=depth)
             records.append(rec)
-            if out:
-                out.write(json.dumps(rec) + "\n")
-                out.flush()
+            if log:
+                log.add(rec)
             print(f"episode {eid}: success {int(rec['success'])} steps {rec['steps']} ({rec['reason']})", flush=True)
     finally:
         world.close()
-        if out:
-            out.close()
     wall = sum(r["wall_s"] for r in records)
     steps_per_s = sum(r['steps'] for r in records) / wall if wall else 0.0
     if a.out:
