@@ -7,6 +7,7 @@ from prompter_sim_bridge import metrics
 from prompter_sim_bridge.failure_modes import INFEASIBLE, failure_mode
 from prompter_sim_bridge.feasible import infeasible
 from prompter_sim_bridge.world import AgentStart, Episode, Room, Scene, Wall, World
+from prompter_sim_bridge.world.scene import Receptacle, SceneObject
 
 
 def _two_rooms(gap: float, goal=(4.5, 1.0)) -> Scene:
@@ -43,6 +44,27 @@ def test_a_start_inside_furniture_can_be_left_and_no_expert_path_is_feasible():
         assert infeasible(world) != ""
         world.scene.episode.expert_poses = []                  # a procedural episode: no expert
         assert infeasible(world) == ""
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize("profile, feasible", [("alfred_agent", True), ("stretch", False), ("tiago", False)])
+def test_an_object_beyond_the_arm_from_all_floor_the_body_reaches_is_infeasible(profile, feasible):
+    # an apple in the middle of a 2.4 m x 1.2 m table: 0.6 m from the table's long sides, and
+    # the body stands at least its radius (plus the 0.25 m grid) beyond them
+    room = Room("room", "DiningRoom", [(0, 0), (6, 0), (6, 4), (0, 4)])
+    table = Receptacle("DiningTable|1", "DiningTable", 3.0, 2.0, size=(1.2, 2.4, 0.75))
+    apple = SceneObject("Apple|1", "Apple", 3.0, 2.0, 0.8, parent=table.id)
+    scene = Scene(rooms=[room], walls=[Wall(0, 0, 6, 0), Wall(6, 0, 6, 4), Wall(6, 4, 0, 4), Wall(0, 4, 0, 0)],
+                  receptacles=[table], objects=[apple], agent=AgentStart(1.0, 1.0, 0.0, 0.0),
+                  episode=Episode(id="table", task_type="pick_and_place_simple", object="Apple", parent="DiningTable"))
+    world = World(load_profile(profile))
+    try:
+        world.reset(scene)
+        why = infeasible(world)
+        assert (why == "") == feasible, why
+        if not feasible:
+            assert "any Apple" in why
     finally:
         world.close()
 
