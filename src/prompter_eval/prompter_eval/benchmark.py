@@ -2,8 +2,8 @@
 
 Each worker owns one graph (the six nodes as processes) in its own ROS_DOMAIN_ID and a client
 node in the same domain; episodes are handed out in the set's listed order.  Every finished
-episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a node that
-died marks its episode as an error with the reason and its graph is restarted, and the run
+episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a
+node that died marks its episode as an error with the reason and its graph is restarted, and the run
 ends with ``OUT/summary.json``, ``OUT/report.md`` and the line
 ``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``.  Each episode's final map picture is
 kept in ``OUT/maps``; with ``--record`` its topics go to ``OUT/recordings/<episode>.mcap``.

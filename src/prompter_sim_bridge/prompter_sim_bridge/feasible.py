@@ -12,14 +12,14 @@ world, a start where the body overlaps furniture can still be left). Then:
   (episodes without an expert path, procedural scenes built for the largest shipped body, skip
   this);
 - every class the task needs (the object, its receptacles, the lamp, a knife for slicing, the
-  sink, fridge or microwave of cleaning, cooling or heating) has an instance whose bounding box
-  comes within the arm's reach of a reached point. The box is nearer than any of its points
-  the world measures reach to, so what fails this fails in the world.
+  sink and faucet, fridge or microwave of cleaning, cooling or heating) has an instance whose
+  bounding box comes within the arm's reach of a reached point. The box is nearer than any of
+  its points the world measures reach to, so what fails this fails in the world. (A class the
+  scene lacks altogether is the scene's fault, not the body's, and is not counted.)
 """
 from __future__ import annotations
 
-import math
-from typing import List, Set, Tuple
+from typing import List, Optional, Set, Tuple
 
 import numpy as np
 
@@ -42,8 +42,8 @@ def infeasible(world) -> str:
             return f"no floor the body reaches within one step of the expert's pose {k + 1} ({x:.2f}, {y:.2f})"
     floor = np.array([(x0 + i * step, y0 + j * step) for i, j in reached])
     for cls in needed_classes(scene.episode):
-        near = _nearest(world, cls, floor)
-        if near > world.profile.arm.reach:
+        near = _nearest(world, cls, floor)    # None: not in the scene at all, which is no body's fault
+        if near is not None and near > world.profile.arm.reach:
             return (f"no floor the body reaches lies within the arm's {world.profile.arm.reach:g} m of any {cls} "
                     f"(nearest {near:.2f} m)")
     return ""
@@ -61,18 +61,22 @@ def needed_classes(ep) -> List[str]:
     return list(dict.fromkeys(need))
 
 
-def _nearest(world, cls: str, floor: np.ndarray) -> float:
-    """Horizontal distance from the nearest of ``floor`` to the nearest bounding box of ``cls``."""
+def _nearest(world, cls: str, floor: np.ndarray) -> Optional[float]:
+    """Horizontal distance from the nearest of ``floor`` to the nearest bounding box of ``cls``
+    (every link of it: a fridge's door too), or None where the scene has no ``cls``."""
     import pybullet as p
-    built, best = world.built, math.inf
+    built, best = world.built, None
     classes = ("Knife", "ButterKnife") if cls == "Knife" else (cls,)
     for sid, iid in built.id_of.items():
         if built.labels.get(iid) not in classes or sid not in built.body_of:
             continue
-        lo, hi = p.getAABB(built.body_of[sid], -1, physicsClientId=world.client)
-        dx = np.maximum(np.maximum(lo[0] - floor[:, 0], floor[:, 0] - hi[0]), 0.0)
-        dy = np.maximum(np.maximum(lo[1] - floor[:, 1], floor[:, 1] - hi[1]), 0.0)
-        best = min(best, float(np.min(np.hypot(dx, dy))))
+        body = built.body_of[sid]
+        for link in range(-1, p.getNumJoints(body, physicsClientId=world.client)):
+            lo, hi = p.getAABB(body, link, physicsClientId=world.client)
+            dx = np.maximum(np.maximum(lo[0] - floor[:, 0], floor[:, 0] - hi[0]), 0.0)
+            dy = np.maximum(np.maximum(lo[1] - floor[:, 1], floor[:, 1] - hi[1]), 0.0)
+            d = float(np.min(np.hypot(dx, dy)))
+            best = d if best is None else min(best, d)
     return best
 
 
