@@ -99,6 +99,14 @@ def test_a_file_that_is_not_a_mapping_is_rejected(tmp_path, text):
         load_profile(path)
 
 
+def test_a_binary_file_is_one_line_not_a_traceback(tmp_path):
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00")
+    with pytest.raises(ProfileError) as err:
+        load_profile(path)
+    assert str(err.value) == f"{path}: not a text file (a profile is YAML)"
+
+
 def test_unknown_profile_name_lists_the_known_ones():
     with pytest.raises(ProfileError) as err:
         load_profile("no_such_robot")

@@ -64,6 +64,18 @@ def test_benchmark_writes_every_episode_once_and_resumes(tmp_path, capsys):
     assert (tmp_path / "out" / "episodes.jsonl").read_text().splitlines() == lines
 
 
+def test_worker_domains_stay_within_the_range_ros_allows(capsys, monkeypatch):
+    import argparse
+    monkeypatch.delenv("PROMPTER_DOMAIN_BASE", raising=False)
+    ap = argparse.ArgumentParser(prog="prompter-benchmark")
+    assert benchmark._domain_base(ap, None, 2) == 100          # 100, 101
+    assert benchmark._domain_base(ap, None, 3) == 99           # not 102
+    with pytest.raises(SystemExit):
+        benchmark._domain_base(ap, 100, 3)                     # asked for: refused in one line
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "100..102" in err and "0..101" in err
+
+
 class _Bar:
     def update(self, n):
         pass

@@ -125,6 +125,8 @@ def load_profile(name_or_path: Union[str, Path]) -> RobotProfile:
         text = path.read_text()
     except OSError as e:
         raise ProfileError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise ProfileError(f"{path}: not a text file (a profile is YAML)") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:

@@ -40,6 +40,7 @@ from .run_log import RunError, RunLog, describe
 from .run_episode import Cancelled, call, run_episode
 
 DOMAIN_BASE = 100          # worker k runs in ROS_DOMAIN_ID base + k (the test suite uses 20..99)
+MAX_DOMAIN = 101           # the highest domain id ROS 2 calls safe on Linux (ports of 0..101)
 
 
 class Worker(threading.Thread):
@@ -215,9 +216,11 @@ def main(argv=None) -> int:
     ap.add_argument("--record-topics", default=",".join(DEFAULT_TOPICS), type=lambda t: [x for x in t.split(",") if x],
                     help="comma-separated topics for --record (default: camera, poses, map grids, controller)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds one episode may take at most")
-    ap.add_argument("--domain-base", type=int, default=int(os.environ.get("PROMPTER_DOMAIN_BASE", DOMAIN_BASE)),
-                    help="worker k runs in ROS_DOMAIN_ID BASE+k (default 100, or $PROMPTER_DOMAIN_BASE)")
+    ap.add_argument("--domain-base", type=int, default=None,
+                    help="worker k runs in ROS_DOMAIN_ID BASE+k (default $PROMPTER_DOMAIN_BASE, else 100, or lower "
+                         f"where the workers would pass domain {MAX_DOMAIN})")
     args = ap.parse_args(argv)
+    args.domain_base = _domain_base(ap, args.domain_base, max(1, args.workers))
     try:
         sets = parse_sets(args.set + ([f"profile={args.profile}"] if args.profile else []))
     except SwitchError as e:
@@ -281,6 +284,18 @@ def main(argv=None) -> int:
         print(f"interrupted: {len(records)}/{len(ids)} episodes done; rerun with --resume to finish", file=sys.stderr)
     print(metrics.line(summary["overall"]))
     return code
+
+
+def _domain_base(ap, given: Optional[int], workers: int) -> int:
+    """The first worker's ROS domain: all of them within 0..MAX_DOMAIN, or a one-line error."""
+    env = os.environ.get("PROMPTER_DOMAIN_BASE", "")
+    if given is None and env and not env.isdigit():
+        ap.error(f"PROMPTER_DOMAIN_BASE={env!r} is not a domain id")
+    base = given if given is not None else int(env) if env else min(DOMAIN_BASE, MAX_DOMAIN + 1 - workers)
+    if base < 0 or base + workers - 1 > MAX_DOMAIN:
+        ap.error(f"{workers} workers from domain {base} need ROS domains {base}..{base + workers - 1}; "
+                 f"ROS 2 allows 0..{MAX_DOMAIN}: choose --domain-base or fewer --workers")
+    return base
 
 
 def _interrupt(signum, frame):
