@@ -27,6 +27,9 @@ def test_map_of_a_frame_arrives_with_its_stamp(graph, tmp_path):
     graph.add(SimBridgeNode)
     graph.add(VisionNode)
     mapper = graph.add(SemanticMapNode, parameter_overrides=[Parameter("png_path", value=str(tmp_path / "m.png"))])
+    # where save_png writes is the launcher's choice, not any participant's on the domain
+    moved = mapper.set_parameters([Parameter("png_path", value=str(tmp_path / "elsewhere.png"))])[0]
+    assert not moved.successful and mapper.get_parameter("png_path").value == str(tmp_path / "m.png")
     client = graph.client_node()
     maps, depth_stamps, obstacles = [], [], []
     client.create_subscription(SemanticMap, "semantic_map", maps.append, LATCHED)

@@ -57,7 +57,9 @@ class SemanticMapNode(Node):
             obstacle_min_points=p("obstacle_min_points", 2, "Points in the band that make a cell an obstacle."),
             class_saturation=p("class_saturation", 10, "Points of a class that make its evidence 100."),
             pixel_stride=p("pixel_stride", 1, "Use every n-th pixel in each direction."))
-        self.png_path = declare(self, "png_path", "semantic_map.png", "Where semantic_map/save_png writes.")
+        # read-only: set at launch, never by whoever is on the domain (save_png writes there)
+        self.png_path = declare(self, "png_path", "semantic_map.png", "Where semantic_map/save_png writes.",
+                                read_only=True)
         self.intrinsics = Intrinsics.from_profile(self.profile)  # until camera_info arrives
         self.pending = {}
         self.last_pose = self.goal = self.path = None
