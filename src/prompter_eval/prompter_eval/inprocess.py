@@ -190,7 +190,8 @@ def main(argv=None) -> int:
         perceiver = Perceiver(profile)
     depth = sets.get("depth", "")
     world = World(profile, depth_sensor=DepthSensor() if depth == "sensor" else None)
-    records = [r for r in log.records if r["episode"] in set(ids)] if log else []
+    wanted = set(ids)
+    records = [r for r in log.records if r["episode"] in wanted] if log else []
     t0 = time.monotonic()
     try:
         for eid in ids:
