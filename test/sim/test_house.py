@@ -168,7 +168,7 @@ def test_a_doorway_shows_the_next_room(tiago_world):
         tiago_world.reset(s)
         for cx, cy, (nx, ny), _ in _doors(s):
             for sign in (1, -1):
-                for back in (2.5, 2.0, 1.5, 1.0):         # as far back as the floor allows
+                for back in (2.5, 2.0, 1.5, 1.0, 0.75):   # as far back as the floor allows
                     x, y = cx + sign * nx * back, cy + sign * ny * back
                     obs = tiago_world.teleport(x, y, math.atan2(-sign * ny, -sign * nx), 0.0)
                     if obs is not None:
@@ -179,3 +179,25 @@ def test_a_doorway_shows_the_next_room(tiago_world):
                         if tiago_world.built.id_of[e.id] in obs.labels}
                 assert behind.id in seen, (seed, cx, cy, sign, seen)
 
+
+
+def test_the_shortest_arm_reaches_everything_from_where_tiago_stands(tiago_world):
+    """Every object, receptacle and faucet of a house lies within the shortest shipped arm of the
+    floor the widest shipped body drives to (the world's own moves from the start): a house
+    episode is never infeasible for a shipped profile."""
+    import pybullet as p
+    from prompter_sim_bridge.feasible import _reachable
+    from prompter_sim_bridge.world.house import MIN_ARM_REACH
+    shipped = [load_profile(f.stem).arm.reach for f in (Path(__file__).parents[2] / "robot_profiles").glob("*.yaml")]
+    assert min(shipped) == MIN_ARM_REACH
+    for seed in (0, 1, 6):
+        s = generate_house(seed)
+        w = tiago_world
+        w.reset(s)
+        step = w.profile.base.step
+        floor = np.array([(w.x + i * step, w.y + j * step) for i, j in _reachable(w, w.x, w.y)])
+        for sid, body in w.built.body_of.items():
+            lo, hi = p.getAABB(body, -1, physicsClientId=w.client)
+            dx = np.maximum(np.maximum(lo[0] - floor[:, 0], floor[:, 0] - hi[0]), 0.0)
+            dy = np.maximum(np.maximum(lo[1] - floor[:, 1], floor[:, 1] - hi[1]), 0.0)
+            assert np.min(np.hypot(dx, dy)) <= MIN_ARM_REACH, (seed, sid)

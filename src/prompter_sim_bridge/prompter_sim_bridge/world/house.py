@@ -6,30 +6,35 @@ gives each an area from its ``rooms.json`` size range, and slices a rectangle of
 Doorways join rooms along a random spanning tree of the rooms that share a wall (bathrooms stay
 leaves, as bathrooms do), sometimes with one extra door for a loop.  Each room is furnished as
 ``procedural.furnish`` furnishes its type, with the floor on both sides of every doorway kept
-free.  A house is accepted only if, on the 0.25 m grid, the largest robot shipped (TIAGo,
-radius 0.30 m) can drive from every room to every other and approach every receptacle; the
-start pose is a free cell of that connected floor.  One ``numpy`` Generator, millimetre
-rounding: the same seed gives the same house byte for byte.
+free and what stands against a wall set so that a grid cell lies where the widest body gets
+closest to it.  A house serves every robot shipped: on the 0.25 m grid the widest (TIAGo,
+radius 0.30 m) can drive from every room to every other, and from that floor the shortest arm
+(Stretch's 0.80 m) reaches every receptacle, faucet and object (an object laid out of its reach
+is laid again on the reachable part of its receptacle, or left out).  The start pose is a free
+cell of that connected floor.  One ``numpy`` Generator, millimetre rounding: the same seed
+gives the same house byte for byte.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from . import builder
-from .procedural import (GRID, WALL_T, Box2, IdMaker, _all_approachable, _largest_component, _r,
-                         _snap, _wrap, furnish, room_specs)
+from .procedural import (GRID, WALL_T, Box2, IdMaker, _all_approachable, _footprint, _largest_component,
+                         _put_on, _r, _snap, _wrap, furnish, room_specs)
 from .scene import AgentStart, Episode, Room, Scene, Wall
 
 MAX_ROBOT_R = 0.30    # TIAGo's base radius, the largest of robot_profiles/*.yaml
+MIN_ARM_REACH = 0.80  # Stretch's arm, the shortest of robot_profiles/*.yaml
 DOOR_W = 1.0          # doorway width: TIAGo's 0.6 m diameter with 0.2 m to spare either side
 JAMB = 0.35           # least wall between a doorway and a room corner
 DOOR_CLEAR = 1.0      # free floor kept on both sides of a doorway, m deep
 MIN_HOUSE = 10.0      # least side of the house, m
 MAX_ASPECT = 2.2      # longest / shortest side of a room
-REACH = 1.0           # every receptacle has driveable floor this close (as for single rooms)
+REACH = MIN_ARM_REACH - 0.05   # what the tasks need lies this close to driveable floor (5 cm spare)
 
 
 def generate_house(seed: int, n_rooms: Optional[int] = None, attempts: int = 200) -> Scene:
@@ -85,7 +90,7 @@ def _try_house(rng, types: List[str], seed: int) -> Optional[Scene]:
         inner = (x0 + WALL_T / 2, x1 - WALL_T / 2, y0 + WALL_T / 2, y1 - WALL_T / 2)
         for _ in range(20):
             counts = dict(new_id.counts)
-            furnished = furnish(rng, room_type, inner, keep_out[i], new_id)
+            furnished = furnish(rng, room_type, inner, keep_out[i], new_id, MAX_ROBOT_R)
             if furnished is not None:
                 break
             new_id.counts = counts                  # a failed try must not leave gaps in the ids
@@ -95,8 +100,9 @@ def _try_house(rng, types: List[str], seed: int) -> Optional[Scene]:
         objects += furnished[1]
         solid += furnished[2]
     cells = _connected_floor(W, D, walls, solid, rects)
-    if cells is None or not _all_approachable(recs, cells, REACH):
+    if cells is None or not _all_approachable(recs, cells, REACH) or not _faucets_in_reach(recs, cells):
         return None
+    objects = _lay_within_reach(rng, recs, objects, cells)
     x, y = cells[int(rng.integers(len(cells)))]
     yaw = _wrap(int(rng.integers(4)) * math.pi / 2)
     seen: Dict[str, int] = {}
@@ -258,6 +264,49 @@ def _door_keep(axis, pos, c, rect: Box2) -> Box2:
     face = pos + WALL_T / 2 if centre > pos else pos - WALL_T / 2
     depth = (face, face + DOOR_CLEAR) if centre > pos else (face - DOOR_CLEAR, face)
     return (*depth, c - half, c + half) if axis == "x" else (c - half, c + half, *depth)
+
+
+# -- the shortest arm ---------------------------------------------------------------------------
+def _gap(cells: np.ndarray, box: Box2) -> float:
+    """Horizontal distance from the nearest of ``cells`` to a box."""
+    x0, x1, y0, y1 = box
+    dx = np.maximum(np.maximum(x0 - cells[:, 0], cells[:, 0] - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - cells[:, 1], cells[:, 1] - y1), 0.0)
+    return float(np.min(np.hypot(dx, dy)))
+
+
+def _object_box(cls: str, x: float, y: float, yaw: float) -> Box2:
+    sx, sy, _ = builder.object_spec(cls)["size"]
+    return _footprint(x, y, yaw, sx, sy)
+
+
+def _faucets_in_reach(recs, cells: np.ndarray) -> bool:
+    """Every sink's faucet (builder._add_faucet: on the back rim) within REACH of the floor."""
+    fx, fy, _ = builder.classes()["parts"]["Faucet"]["size"]
+    for r in recs:
+        if r.cls == "SinkBasin":
+            x, y = builder.local_to_map(r, -builder.recep_size(r)[0] / 2 + builder.RIM_T / 2, 0.0)
+            if _gap(cells, _footprint(x, y, r.yaw, fx, fy)) > REACH:
+                return False
+    return True
+
+
+def _lay_within_reach(rng, recs, objects, cells: np.ndarray) -> list:
+    """The objects, each one that lies beyond REACH of the floor laid again on the reachable part of
+    its receptacle (the middle of a bed, the back of a deep counter are not), or left out if
+    none is free.  Ids stay: a left-out object leaves a gap in its class's count."""
+    by_id = {r.id: r for r in recs}
+    kept = []
+    for k, o in enumerate(objects):
+        if o.parent is None or _gap(cells, _object_box(o.cls, o.x, o.y, o.yaw)) <= REACH:
+            kept.append(o)
+            continue
+        others = kept + objects[k + 1:]
+        moved = _put_on(rng, o.cls, by_id[o.parent], others, recs, tries=60,
+                        where=lambda x, y, yaw, c=o.cls: _gap(cells, _object_box(c, x, y, yaw)) <= REACH)
+        if moved is not None:
+            kept.append(replace(o, x=moved.x, y=moved.y, z=moved.z, yaw=moved.yaw))
+    return kept
 
 
 # -- the robot's grid ---------------------------------------------------------------------------

@@ -32,6 +32,7 @@ GRID = 0.25          # ALFRED's agent grid; room sizes and start poses snap to i
 WALL_T = 0.1
 FRONT_CLEAR = 0.7    # free floor kept in front of every receptacle, m
 ROBOT_R = 0.2        # radius the generator keeps the start area free for (alfred_agent's)
+APPLIANCE_SET_BACK = 0.25   # a counter appliance's front at most this far behind the counter's (houses)
 
 Box2 = Tuple[float, float, float, float]   # xmin, xmax, ymin, ymax
 
@@ -86,17 +87,20 @@ class IdMaker:
         return f"{cls}_{self.counts[cls] - 1}"
 
 
-def furnish(rng, room_type: str, inner: Box2, keep_out: List[Box2], new_id: IdMaker):
+def furnish(rng, room_type: str, inner: Box2, keep_out: List[Box2], new_id: IdMaker,
+            body_r: Optional[float] = None):
     """Receptacles and objects of ``room_type`` inside the floor box ``inner``, leaving the
-    ``keep_out`` boxes (floor in front of doorways) free.  Returns (receptacles, objects, solid
-    footprints), or None when a required receptacle did not fit (the caller tries again)."""
+    ``keep_out`` boxes (floor in front of doorways) free.  With ``body_r``, what stands against a
+    wall stands out from it just so far that a grid cell lies where a body of that radius gets
+    closest (``_fronts_on_grid``).  Returns (receptacles, objects, solid footprints), or None when
+    a required receptacle did not fit (the caller tries again)."""
     spec = room_specs()[room_type]
     recs: List[Receptacle] = []
     solid: List[Box2] = []               # footprints that block the floor
     keep: List[Box2] = list(keep_out)    # free floor in front of receptacles and doorways
     for cls, lo, hi in spec["wall"]:
         for k in range(int(rng.integers(lo, hi + 1))):
-            placed = _place_against_wall(rng, cls, inner, solid, keep)
+            placed = _place_against_wall(rng, cls, inner, solid, keep, body_r)
             if placed is None:
                 if k < lo:
                     return None             # a required receptacle did not fit: try another layout
@@ -112,7 +116,7 @@ def furnish(rng, room_type: str, inner: Box2, keep_out: List[Box2], new_id: IdMa
     counters = [r for r in recs if r.cls == "CounterTop"]
     for cls, lo, hi in spec["counter"]:
         for k in range(int(rng.integers(lo, hi + 1))):
-            r = _place_on_counter(rng, cls, counters, recs)
+            r = _place_on_counter(rng, cls, counters, recs, reach_front=body_r is not None)
             if r is None:
                 if k < lo:
                     return None
@@ -141,7 +145,7 @@ def furnish(rng, room_type: str, inner: Box2, keep_out: List[Box2], new_id: IdMa
 
 
 # -- receptacles ------------------------------------------------------------------------------
-def _place_against_wall(rng, cls, inner, solid, keep, tries=60):
+def _place_against_wall(rng, cls, inner, solid, keep, body_r=None, tries=60):
     spec = builder.recep_spec(cls)
     sx, sy, _ = spec["size"]
     xmin, xmax, ymin, ymax = inner
@@ -162,10 +166,17 @@ def _place_against_wall(rng, cls, inner, solid, keep, tries=60):
             continue
         t = _snap(rng.uniform(*along), 0.05, lo=along[0], hi=along[1])
         off = sx / 2 + 0.005
+        if body_r is not None and not wall_mounted:
+            wall, inward = {0: (ymin, 1), 1: (xmax, -1), 2: (ymax, -1), 3: (xmin, 1)}[side]
+            off = sx / 2 + _fronts_on_grid(wall, inward, sx, body_r)
         x, y = {0: (t, ymin + off), 1: (xmax - off, t), 2: (t, ymax - off), 3: (xmin + off, t)}[side]
         fp = _footprint(x, y, yaw, sx, sy)
+        # The floor kept free in front; for a body, wide enough that a grid cell in it has the
+        # body's clearance either side (a hanger 0.2 m wide between a toilet and a cabinet is
+        # otherwise within reach of no cell TIAGo stands on).
+        wide = sy if body_r is None else max(sy, 2 * (body_r + 0.02) + GRID)
         front = _footprint(x + math.cos(yaw) * (sx + clear) / 2, y + math.sin(yaw) * (sx + clear) / 2,
-                           yaw, clear, sy)
+                           yaw, clear, wide)
         if any(_overlap(fp, b) for b in solid + keep) or any(_overlap(front, b) for b in solid):
             continue
         if not _inside(front, inner):
@@ -175,6 +186,20 @@ def _place_against_wall(rng, cls, inner, solid, keep, tries=60):
         z = spec.get("mount_z", 0.0) if wall_mounted else 0.0
         return _r(x), _r(y), yaw, z
     return None
+
+
+def _fronts_on_grid(wall: float, inward: int, depth: float, body_r: float) -> float:
+    """The gap to leave between a wall's face (at ``wall``; the room lies towards ``inward``) and a
+    piece ``depth`` deep, so that a grid line lies just as far before the piece's front as a
+    body of ``body_r`` must keep (2 cm, as the free cells keep).  The robot moves on the 0.25 m
+    grid: flush against the wall, the nearest cell it can stand on may lie up to a step further
+    off, and a short arm (Stretch's 0.80 m) then misses the back of a counter or a sink's faucet
+    that it reaches from the cell before.  The gap is 3 mm to 0.253 m."""
+    clear = body_r + 0.02
+    front = wall + inward * (0.005 + depth)           # flush (5 mm off the wall)
+    k = (front + inward * clear) / GRID
+    line = GRID * (math.ceil(k - 1e-9) if inward > 0 else math.floor(k + 1e-9))
+    return abs(line - inward * (clear + 0.002) - wall) - depth    # 2 mm spare for mm rounding
 
 
 def _place_free(rng, size, inner, solid, keep, margin, tries=60):
@@ -197,8 +222,10 @@ def _place_free(rng, size, inner, solid, keep, margin, tries=60):
     return None
 
 
-def _place_on_counter(rng, cls, counters, recs, tries=20):
-    """An appliance on a counter, its back flush with the counter's back, clear of the others."""
+def _place_on_counter(rng, cls, counters, recs, reach_front=False, tries=20):
+    """An appliance on a counter, its back flush with the counter's back, clear of the others
+    (with ``reach_front``, a shallow one stands forward, its front APPLIANCE_SET_BACK behind the
+    counter's: a toaster at the back of a deep counter is beyond a short arm)."""
     sx, sy, _ = builder.recep_spec(cls)["size"]
     for _ in range(tries if counters else 0):
         c = counters[int(rng.integers(len(counters)))]
@@ -209,7 +236,10 @@ def _place_on_counter(rng, cls, counters, recs, tries=20):
         taken = [q for q in recs if q.parent == c.id]
         if any(abs(_local_v(c, q) - v) < (sy + builder.recep_size(q)[1]) / 2 + 0.05 for q in taken):
             continue
-        x, y = builder.local_to_map(c, -csx / 2 + sx / 2 + 0.01, v)
+        u = -csx / 2 + sx / 2 + 0.01
+        if reach_front:
+            u = max(u, csx / 2 - APPLIANCE_SET_BACK - sx / 2)
+        x, y = builder.local_to_map(c, u, v)
         return Receptacle("", cls, _r(x), _r(y), c.yaw, _r(c.z + csz), parent=c.id)
     return None
 
@@ -236,8 +266,9 @@ def _add_objects(rng, spec, recs, objects, new_id):
             objects.append(o)
 
 
-def _put_on(rng, cls, r: Receptacle, objects, recs, tries=25) -> Optional[SceneObject]:
-    """A random free spot on/in ``r`` for ``cls``, clear of what already rests there."""
+def _put_on(rng, cls, r: Receptacle, objects, recs, tries=25, where=None) -> Optional[SceneObject]:
+    """A random free spot on/in ``r`` for ``cls``, clear of what already rests there (and, given
+    ``where(x, y, yaw)``, one it accepts)."""
     s = builder.surface(r)
     sx, sy, _ = builder.object_spec(cls)["size"]
     rad = max(sx, sy) / 2
@@ -251,6 +282,8 @@ def _put_on(rng, cls, r: Receptacle, objects, recs, tries=25) -> Optional[SceneO
         x, y = builder.local_to_map(r, u, v)
         if all(math.hypot(x - ox, y - oy) >= rad + orad + 0.01 for ox, oy, orad in taken):
             yaw = _r(r.yaw + (0.0, math.pi / 2)[int(rng.integers(2))])
+            if where is not None and not where(_r(x), _r(y), _wrap(yaw)):
+                continue
             return SceneObject("", cls, _r(x), _r(y), _r(s.z + builder.object_half_height(cls)), _wrap(yaw), parent=r.id)
     return None
 
