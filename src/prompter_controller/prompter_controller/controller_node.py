@@ -19,7 +19,7 @@ from nav_msgs.msg import Path
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.msg import ControllerStatus, InstanceLabels, SemanticMap, Subtask
 from prompter_interfaces.srv import ExecuteAction, GetCollocation, ParseInstruction
-from rclpy.action import ActionServer
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
@@ -32,7 +32,7 @@ from prompter_common.ros.conversions import from_image, from_pose, intrinsics_fr
 from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, declare,
                                           declare_profile, main_for, switch)
 
-from .episode_loop import run_policy
+from .episode_loop import CANCELLED, run_policy
 from .policy import Decision, Frame, MapView, Policy
 from .switch_params import policy_params
 
@@ -77,7 +77,12 @@ class ControllerNode(Node):
             self.create_subscription(kind, topic, lambda m, k=key: self.on_part(k, m), FRAMES, callback_group=group)
         self.create_subscription(SemanticMap, "semantic_map", self.on_map, LATCHED, callback_group=group)
         self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, LATCHED, callback_group=group)
-        self.server = ActionServer(self, FollowInstruction, "follow_instruction", self.on_goal, callback_group=group)
+        # One robot follows one instruction at a time: rclpy's defaults would accept every goal
+        # (two episodes driving one base) and refuse every cancel.
+        self.following: Optional[str] = None        # the instruction of the goal being followed
+        self.goal_lock = threading.Lock()
+        self.server = ActionServer(self, FollowInstruction, "follow_instruction", self.on_goal, callback_group=group,
+                                   goal_callback=self.on_goal_request, cancel_callback=lambda _: CancelResponse.ACCEPT)
         self.status("idle", message="waiting for an instruction")
         self.get_logger().info(f"controller up, robot {self.profile.name}, search {self.params.search}")
 
@@ -163,19 +168,43 @@ class ControllerNode(Node):
                                f"({'cached' if r.from_cache else 'computed'}, {r.model})")
         return np.asarray(r.probabilities, dtype=float).reshape(len(targets), len(landmarks))
 
+    def on_goal_request(self, goal) -> GoalResponse:
+        """Accept a goal only while none is being followed; the log says why one is refused
+        (the action protocol carries no reason)."""
+        with self.goal_lock:
+            if self.following is not None:
+                self.get_logger().warn(f"goal refused: still following {self.following[:80]!r} "
+                                       "(one instruction at a time; cancel it first)")
+                return GoalResponse.REJECT
+            self.following = goal.instruction or "(empty instruction)"
+        return GoalResponse.ACCEPT
+
     def on_goal(self, handle):
+        try:
+            return self.follow(handle)
+        finally:                                    # free for the next goal once this one has ended
+            with self.goal_lock:
+                self.following = None
+
+    def follow(self, handle):
         goal, result = handle.request, FollowInstruction.Result()
         try:
             result.success, result.steps, result.reason = self.run(handle, goal, result)
         except (ServiceTimeout, RuntimeError, ConfigError) as e:
             result.success, result.reason = False, str(e)
-        self.status("succeeded" if result.success else "gave_up", message=result.reason)
+        if handle.is_cancel_requested:
+            result.success, result.reason = False, CANCELLED
+        self.status("succeeded" if result.success else ("cancelled" if handle.is_cancel_requested else "gave_up"),
+                    message=result.reason)
         # one call site per severity: rclpy refuses a site whose severity changes between calls
         if result.success:
             self.get_logger().info(f"episode over: {result.reason}")
         else:
             self.get_logger().warn(f"episode over: {result.reason}")
-        handle.succeed() if result.success else handle.abort()
+        if handle.is_cancel_requested:
+            handle.canceled()
+        else:
+            handle.succeed() if result.success else handle.abort()
         return result
 
     def run(self, handle, goal, result):
@@ -206,7 +235,8 @@ class ControllerNode(Node):
             return action_result.parse(r.result), r.done, r.message
 
         out = run_policy(policy, observe, act, self.max_steps,
-                         before_act=lambda decision, step: self.report(handle, policy, decision, step))
+                         before_act=lambda decision, step: self.report(handle, policy, decision, step),
+                         cancelled=lambda: handle.is_cancel_requested)
         return out.finished, out.steps, out.reason
 
     # -- reporting -----------------------------------------------------------------------------------

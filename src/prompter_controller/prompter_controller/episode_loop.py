@@ -15,18 +15,27 @@ class Outcome:
     finished: bool      # the policy ran its plan to the end (the simulator says whether the goal holds)
 
 
+CANCELLED = "cancelled"
+
+
 def run_policy(policy, observe: Callable[[], Tuple[object, object]],
                act: Callable[[object], Tuple[object, bool, str]], max_steps: int,
-               before_act: Optional[Callable[[object, int], None]] = None) -> Outcome:
+               before_act: Optional[Callable[[object, int], None]] = None,
+               cancelled: Optional[Callable[[], bool]] = None) -> Outcome:
     """``observe()`` -> (Frame, MapView) of now; ``act(decision)`` -> (result code, whether the
     simulator ended the episode, its message); ``before_act(decision, step)`` reports a decision
-    before it is carried out."""
+    before it is carried out; ``cancelled()`` true stops the loop before the next action (the
+    reason is CANCELLED)."""
     steps = 0
     while steps < max_steps:
+        if cancelled is not None and cancelled():
+            return Outcome(steps, CANCELLED, False)
         frame, view = observe()
         decision = policy.decide(frame, view)
         if decision is None or decision.action == "Stop":
             return Outcome(steps, policy.reason or (decision.message if decision else ""), policy.subtask is None)
+        if cancelled is not None and cancelled():
+            return Outcome(steps, CANCELLED, False)
         if before_act is not None:
             before_act(decision, steps)
         code, ended, message = act(decision)

@@ -89,10 +89,11 @@ def run_episode(node, episode_id: str, instructions: str = "goal", episode_timeo
     handle = wait(action.send_goal_async(FollowInstruction.Goal(instruction=text, episode_id=episode_id)), 120,
                   "goal", cancel, watch)
     if not handle.accepted:
-        raise RuntimeError("follow_instruction goal rejected")
+        raise RuntimeError("follow_instruction goal rejected (the controller follows one instruction at a time: "
+                           "is another client's goal running?)")
     try:
         result = wait(handle.get_result_async(), episode_timeout, "follow_instruction", cancel, watch).result
-    except Cancelled:
+    except BaseException:           # interrupted, timed out or a node died: free the robot for the next goal
         handle.cancel_goal_async()
         raise
     follow_s = time.monotonic() - t_follow

@@ -1,0 +1,70 @@
+"""follow_instruction as a robot's action server: one goal at a time, a cancel honoured within a
+step (the result says "cancelled"), feedback every step; the graph's nodes in this process."""
+import pytest
+from action_msgs.msg import GoalStatus
+from helpers import wait_for
+from prompter_interfaces.action import FollowInstruction
+from prompter_interfaces.srv import ResetEpisode
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+
+from prompter_common.launch import node_parameters, parse_sets
+from prompter_common.ros.node_support import LockedActionClient
+from prompter_controller.controller_node import ControllerNode
+from prompter_eval.run_episode import call
+from prompter_mapping.semantic_map_node import SemanticMapNode
+from prompter_perception.language_node import LanguageNode
+from prompter_perception.vision_node import VisionNode
+from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+EPISODE = "procedural/room/pick_and_place_simple/0"
+
+
+def _overrides(params: dict, node: str):
+    values = {**params.get("/**", {}).get("ros__parameters", {}),
+              **params.get(f"/{node}", {}).get("ros__parameters", {})}
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def _done(future, timeout=30.0):
+    wait_for(future.done, timeout)
+    return future.result()
+
+
+@pytest.mark.timeout(240)
+def test_one_goal_at_a_time_and_a_cancel_stops_it_within_a_step(graph):
+    params = node_parameters(None, parse_sets(["language=oracle", "search=uniform"]),
+                             {"sim_bridge": {"scenes": "procedural"}})
+    for factory, name in ((SimBridgeNode, "sim_bridge"), (LanguageNode, "language"), (VisionNode, "vision"),
+                          (SemanticMapNode, "semantic_map"), (ControllerNode, "controller")):
+        graph.add(factory, parameter_overrides=_overrides(params, name))
+    client = graph.client_node()
+    assert call(client, Trigger, "semantic_map/reset", Trigger.Request()).success
+    reset = call(client, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=EPISODE), 120.0)
+    assert reset.success, reset.message
+    action = LockedActionClient(client, FollowInstruction, "follow_instruction")
+    assert action.wait_for_server(timeout_sec=10)
+    steps = []
+    goal = FollowInstruction.Goal(instruction=reset.instruction, episode_id=EPISODE)
+    first = _done(action.send_goal_async(goal, feedback_callback=lambda f: steps.append(f.feedback.step)))
+    assert first.accepted
+    wait_for(lambda: len(steps) >= 3, 60)
+    assert steps[:3] == [0, 1, 2]                 # feedback before every action
+
+    second = _done(action.send_goal_async(goal))
+    assert not second.accepted                    # one robot, one instruction
+
+    at_cancel = steps[-1]
+    answer = _done(first.cancel_goal_async())
+    assert [g.goal_id.uuid.tolist() for g in answer.goals_canceling] == [first.goal_id.uuid.tolist()]
+    outcome = _done(first.get_result_async(), 30)
+    assert outcome.status == GoalStatus.STATUS_CANCELED
+    assert outcome.result.reason == "cancelled" and not outcome.result.success
+    assert outcome.result.steps <= at_cancel + 2  # the action under way finishes, no other starts
+
+    third = _done(action.send_goal_async(goal))   # free again once the first has ended
+    assert third.accepted
+    _done(third.cancel_goal_async())
+    assert _done(third.get_result_async(), 30).status == GoalStatus.STATUS_CANCELED
