@@ -31,7 +31,8 @@ def sim(graph):
     topics = [("camera/color/image_raw", Image, FRAMES), ("camera/depth/image_raw", Image, FRAMES),
               ("camera/instances/image_raw", Image, FRAMES), ("camera/instances/labels", InstanceLabels, FRAMES),
               ("agent/pose", PoseStamped, FRAMES), ("camera/pose", PoseStamped, FRAMES),
-              ("camera/camera_info", CameraInfo, LATCHED), ("sim/status", SimStatus, LATCHED)]
+              ("camera/camera_info", CameraInfo, LATCHED), ("sim/status", SimStatus, LATCHED),
+              ("camera/color/camera_info", CameraInfo, FRAMES), ("camera/depth/camera_info", CameraInfo, FRAMES)]
     for topic, kind, qos in topics:
         client.create_subscription(kind, topic, lambda m, t=topic: seen.__setitem__(t, m), qos)
     services = {name: client.create_client(kind, name) for name, kind in [
@@ -44,7 +45,7 @@ def test_reset_publishes_one_consistent_observation(sim):
     client, seen, srv = sim
     r = call(srv["sim/reset_episode"], ResetEpisode.Request(episode_id=EPISODE), timeout=30)
     assert r.success, r.message
-    wait_for(lambda: len(seen) == 8, timeout=10)
+    wait_for(lambda: len(seen) == 10, timeout=10)
     rgb = from_image(seen["camera/color/image_raw"], "rgb8", (300, 300))
     depth = from_image(seen["camera/depth/image_raw"], "32FC1", (300, 300))
     inst = from_image(seen["camera/instances/image_raw"], "32SC1", (300, 300))
@@ -57,6 +58,10 @@ def test_reset_publishes_one_consistent_observation(sim):
     info = seen["camera/camera_info"]
     assert info.k[0] == pytest.approx(150 / math.tan(math.radians(30)))
     assert seen["camera/camera_info"].header.frame_id == seen["camera/color/image_raw"].header.frame_id
+    for stream in ("camera/color", "camera/depth"):       # beside each image, under its stamp
+        beside, image = seen[f"{stream}/camera_info"], seen[f"{stream}/image_raw"]
+        assert beside.header == image.header and list(beside.k) == list(info.k)
+        assert (beside.width, beside.height) == (image.width, image.height)
 
 
 def test_actions_move_the_robot_and_bad_requests_get_reasons(sim):

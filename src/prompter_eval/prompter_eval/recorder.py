@@ -21,7 +21,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 # What a person replays to see an episode: the camera, the poses, the map's grids, the
 # controller's goal, path and status.  The full semantic_map and the instance images are big.
-DEFAULT_TOPICS = ("camera/color/image_raw", "camera/depth/image_raw", "camera/camera_info", "camera/pose",
+DEFAULT_TOPICS = ("camera/color/image_raw", "camera/color/camera_info", "camera/depth/image_raw",
+                  "camera/depth/camera_info", "camera/camera_info", "camera/pose",
                   "agent/pose", "perception/instances/labels", "semantic_map/obstacles", "semantic_map/explored",
                   "controller/goal", "controller/path", "controller/status", "sim/status")
 # every reliable publisher matches it; latched ones hand over their last message at once

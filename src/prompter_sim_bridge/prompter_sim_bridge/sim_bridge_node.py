@@ -1,6 +1,7 @@
 """sim_bridge: the simulated robot and house on the ROS graph.
 
-Publishes the camera (colour, REP-118 depth, ground-truth instances + labels, CameraInfo; with
+Publishes the camera (colour, REP-118 depth, ground-truth instances + labels, a CameraInfo beside
+each image under its stamp and a latched one on camera/camera_info; with
 ``depth_sensor`` on, also the modelled depth camera's reading registered to the colour image),
 the agent and optical-frame poses, and the episode status; serves reset / execute / evaluate.
 Ground truth leaves this node only through the depth and instance topics, the evaluate service
@@ -57,6 +58,11 @@ class SimBridgeNode(Node):
         self.pub_inst = self.create_publisher(Image, "camera/instances/image_raw", FRAMES)
         self.pub_labels = self.create_publisher(InstanceLabels, "camera/instances/labels", FRAMES)
         self.pub_info = self.create_publisher(CameraInfo, "camera/camera_info", LATCHED)
+        # image_transport's convention: a CameraInfo beside each image stream, under the image's
+        # stamp, for consumers that pair them by stamp (image_geometry, depth_image_proc, RViz)
+        streams = ["camera/color", "camera/depth", "camera/instances"] + \
+            (["camera/aligned_depth_to_color"] if sensor == "on" else [])
+        self.pub_infos = [self.create_publisher(CameraInfo, f"{s}/camera_info", FRAMES) for s in streams]
         self.pub_agent = self.create_publisher(PoseStamped, "agent/pose", FRAMES)
         self.pub_camera = self.create_publisher(PoseStamped, "camera/pose", FRAMES)
         self.pub_status = self.create_publisher(SimStatus, "sim/status", LATCHED)
@@ -66,7 +72,8 @@ class SimBridgeNode(Node):
         # publish the current observation again (not an action): a client that joined late, or
         # lost a frame, gets one complete observation; the message is its stamp, sec.nanosec
         self.create_service(Trigger, "sim/publish_observation", self.on_publish_observation)
-        self.pub_info.publish(camera_info(self.world.intrinsics, self.header(self.optical_frame)))
+        self.info = camera_info(self.world.intrinsics, self.header(self.optical_frame))
+        self.pub_info.publish(self.info)
         self.get_logger().info(f"sim up: {scenes} scenes, robot {self.profile.name}")
 
     def header(self, frame_id: str, stamp=None) -> Header:
@@ -90,6 +97,10 @@ class SimBridgeNode(Node):
         if read(self.pub_labels):
             self.pub_labels.publish(InstanceLabels(header=cam, labels=[
                 InstanceLabel(id=int(i), class_name=c, score=1.0) for i, c in sorted(obs.labels.items())]))
+        self.info.header = cam
+        for pub in self.pub_infos:
+            if read(pub):
+                pub.publish(self.info)
         x, y, yaw = obs.agent_pose
         self.pub_agent.publish(pose_stamped((x, y, 0.0), yaw_to_quaternion(yaw), self.header(self.frame_id, stamp)))
         position, quaternion = obs.camera_pose
