@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The only set-up step: .venv (Python 3.11) with every pinned dependency, the ROS 2 Jazzy
-# wheels, prompter_interfaces built into the venv prefix, and every package installed so that
-# `get_package_share_directory` finds it. Idempotent: each step records a hash of its inputs
+# wheels, prompter_interfaces and tf2_msgs built into the venv prefix, and every package
+# installed so that `get_package_share_directory` finds it. Idempotent: each step records a hash of its inputs
 # and is skipped when they have not changed, so a second run takes seconds and changes nothing.
 set -euo pipefail
 
@@ -58,19 +58,22 @@ if ! up_to_date models "$h"; then
   stamp models "$h"
 fi
 
-# 3. prompter_interfaces, built with the wheels' ament/rosidl into the venv prefix
-h=$(inputs_hash src/prompter_interfaces requirements.lock)
-if ! up_to_date interfaces "$h"; then
-  say "building prompter_interfaces"
-  BUILD="$ROOT/build/prompter_interfaces"
-  rm -rf "$BUILD" && mkdir -p "$BUILD"
-  AMENT_PREFIX_PATH="$VENV" cmake -S "$ROOT/src/prompter_interfaces" -B "$BUILD" \
-      -DCMAKE_INSTALL_PREFIX="$VENV" -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF >"$BUILD.log" 2>&1 \
-    && AMENT_PREFIX_PATH="$VENV" cmake --build "$BUILD" -j2 >>"$BUILD.log" 2>&1 \
-    && cmake --install "$BUILD" >>"$BUILD.log" 2>&1 \
-    || { tail -30 "$BUILD.log" >&2; fail "prompter_interfaces build (log: $BUILD.log)"; }
-  stamp interfaces "$h"
-fi
+# 3. the interface packages (ours, and tf2's TFMessage, which no wheel carries), built with the
+#    wheels' ament/rosidl into the venv prefix
+for IPKG in tf2_msgs prompter_interfaces; do
+  h=$(inputs_hash "src/$IPKG" requirements.lock)
+  if ! up_to_date "interfaces-$IPKG" "$h"; then
+    say "building $IPKG"
+    BUILD="$ROOT/build/$IPKG"
+    rm -rf "$BUILD" && mkdir -p "$BUILD"
+    AMENT_PREFIX_PATH="$VENV" cmake -S "$ROOT/src/$IPKG" -B "$BUILD" \
+        -DCMAKE_INSTALL_PREFIX="$VENV" -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF >"$BUILD.log" 2>&1 \
+      && AMENT_PREFIX_PATH="$VENV" cmake --build "$BUILD" -j2 >>"$BUILD.log" 2>&1 \
+      && cmake --install "$BUILD" >>"$BUILD.log" 2>&1 \
+      || { tail -30 "$BUILD.log" >&2; fail "$IPKG build (log: $BUILD.log)"; }
+    stamp "interfaces-$IPKG" "$h"
+  fi
+done
 
 # 4. the python packages, non-editable so their package.xml and ament index marker are installed
 h=$(inputs_hash "${PY_PACKAGES[@]/#/src/}" robot_profiles config scripts/setup.sh)
@@ -94,6 +97,8 @@ for pkg, exe in NODES:
     importlib.import_module(f"{pkg}.{exe}_node")
     get_package_share_directory(pkg)
 get_package_share_directory("prompter_interfaces")
+get_package_share_directory("tf2_msgs")
 import prompter_interfaces.msg, prompter_interfaces.srv, prompter_interfaces.action  # noqa: E401,F401
+import tf2_msgs.msg  # noqa: F401
 print(f"[setup] ok: {len(NODES)} node modules import, packages indexed")
 EOF

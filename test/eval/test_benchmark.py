@@ -10,6 +10,10 @@ from prompter_eval.run_log import RunLog
 IDS = ["procedural/room/pick_and_place_simple/1", "procedural/room/look_at_obj_in_light/0"]
 
 
+def image_frame(seen):
+    return seen["/camera/color/image_raw"].header.frame_id
+
+
 def _args(tmp_path, *more):
     ids = tmp_path / "ids.txt"
     ids.write_text("\n".join(IDS) + "\n")
@@ -44,7 +48,10 @@ def test_benchmark_writes_every_episode_once_and_resumes(tmp_path, capsys):
             for _schema, channel, _message, decoded in make_reader(f, decoder_factories=[DecoderFactory()]) \
                     .iter_decoded_messages():
                 seen.setdefault(channel.topic, decoded)
-        assert {"/camera/color/image_raw", "/agent/pose", "/semantic_map/obstacles", "/controller/status"} <= set(seen)
+        assert {"/camera/color/image_raw", "/agent/pose", "/semantic_map/obstacles", "/controller/status",
+                "/tf", "/tf_static", "/odom", "/camera/color/camera_info"} <= set(seen)
+        # what Foxglove needs to place the camera: the frames down to the images' own
+        assert seen["/tf_static"].transforms[0].child_frame_id == image_frame(seen)
         image, grid = seen["/camera/color/image_raw"], seen["/semantic_map/obstacles"]
         assert len(image.data) == image.height * image.step > 0 and image.encoding == "rgb8"
         assert len(grid.data) == grid.info.width * grid.info.height > 0

@@ -10,7 +10,7 @@ from helpers import REPO
 
 pytestmark = pytest.mark.slow
 VENV = Path(sys.prefix)
-PACKAGES = ["prompter_interfaces", "prompter_common", "prompter_sim_bridge", "prompter_perception",
+PACKAGES = ["tf2_msgs", "prompter_interfaces", "prompter_common", "prompter_sim_bridge", "prompter_perception",
             "prompter_mapping", "prompter_llm", "prompter_controller", "prompter_eval"]
 
 

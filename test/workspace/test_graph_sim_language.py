@@ -149,3 +149,50 @@ def test_semantic_map_message_carries_named_layers(graph):
 def _q(pose):
     o = pose.pose.orientation
     return (o.x, o.y, o.z, o.w)
+
+
+def test_tf_places_the_camera_where_the_images_were_taken(graph):
+    """/tf (map -> odom -> base_link -> camera_link) and /tf_static (-> optical frame), under the
+    observation's stamp, compose to camera/pose; odom starts at the start pose and moves with it."""
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
+
+    from prompter_common.camera import quaternion_to_rotation
+    from prompter_common.ros.node_support import TF, TF_STATIC
+    graph.add(SimBridgeNode)
+    client = graph.client_node()
+    seen = {"/tf": []}
+    client.create_subscription(TFMessage, "/tf", seen["/tf"].append, TF)
+    client.create_subscription(TFMessage, "/tf_static", lambda m: seen.__setitem__("/tf_static", m), TF_STATIC)
+    client.create_subscription(Odometry, "odom", lambda m: seen.__setitem__("odom", m), FRAMES)
+    client.create_subscription(PoseStamped, "camera/pose", lambda m: seen.__setitem__("camera/pose", m), FRAMES)
+    reset = client.create_client(ResetEpisode, "sim/reset_episode")
+    act = client.create_client(ExecuteAction, "sim/execute_action")
+    assert call(reset, ResetEpisode.Request(episode_id=EPISODE), timeout=30).success
+    for action in ("RotateLeft", "MoveAhead", "LookDown"):
+        r = call(act, ExecuteAction.Request(action=action))
+        assert r.success, r.message
+    wait_for(lambda: "/tf_static" in seen and "odom" in seen and len(seen["/tf"]) >= 4)
+    wait_for(lambda: seen["camera/pose"].header.stamp == r.stamp and seen["odom"].header.stamp == r.stamp)
+    last = seen["/tf"][-1].transforms
+    assert all(t.header.stamp == r.stamp for t in last)
+    chain = list(last) + list(seen["/tf_static"].transforms)
+    assert [(t.header.frame_id, t.child_frame_id) for t in chain] == [
+        ("map", "odom"), ("odom", "base_link"), ("base_link", "camera_link"),
+        ("camera_link", "camera_color_optical_frame")]
+    rot, pos = np.eye(3), np.zeros(3)
+    for t in chain:
+        tr, q = t.transform.translation, t.transform.rotation
+        pos = pos + rot @ np.array([tr.x, tr.y, tr.z])
+        rot = rot @ quaternion_to_rotation((q.x, q.y, q.z, q.w))
+    cam = seen["camera/pose"].pose
+    np.testing.assert_allclose(pos, [cam.position.x, cam.position.y, cam.position.z], atol=1e-6)
+    o = cam.orientation
+    np.testing.assert_allclose(rot, quaternion_to_rotation((o.x, o.y, o.z, o.w)), atol=1e-6)
+    # odometry: the start is odom's origin; the base moved one step, after a quarter turn left
+    first = seen["/tf"][0].transforms[1].transform.translation
+    assert (first.x, first.y) == pytest.approx((0.0, 0.0))
+    odom = seen["odom"].pose.pose
+    assert seen["odom"].child_frame_id == "base_link"
+    assert math.hypot(odom.position.x, odom.position.y) == pytest.approx(0.25, abs=1e-6)
+    assert quaternion_to_yaw(_q(seen["odom"].pose)) == pytest.approx(math.pi / 2, abs=1e-6)

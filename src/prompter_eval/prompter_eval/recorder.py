@@ -21,13 +21,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 # What a person replays to see an episode: the camera, the poses, the map's grids, the
 # controller's goal, path and status.  The full semantic_map and the instance images are big.
-DEFAULT_TOPICS = ("camera/color/image_raw", "camera/color/camera_info", "camera/depth/image_raw",
-                  "camera/depth/camera_info", "camera/camera_info", "camera/pose",
+DEFAULT_TOPICS = ("/tf", "/tf_static", "odom", "camera/color/image_raw", "camera/color/camera_info",
+                  "camera/depth/image_raw", "camera/depth/camera_info", "camera/camera_info", "camera/pose",
                   "agent/pose", "perception/instances/labels", "semantic_map/obstacles", "semantic_map/explored",
                   "controller/goal", "controller/path", "controller/status", "sim/status")
 # every reliable publisher matches it; latched ones hand over their last message at once
 QOS = QoSProfile(depth=20, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                  durability=DurabilityPolicy.VOLATILE)
+# Published once, long before an episode's file opens: their last message heads every file
+# (Foxglove places the camera by /tf_static), so they are read latched and kept.
+HELD = {"/tf_static", "/camera/camera_info"}
+HELD_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
               "uint32", "int64", "uint64", "string", "wstring"}
 SEPARATOR = "=" * 80
@@ -83,6 +88,7 @@ class Recorder:
         self.schemas: Dict[str, bytes] = {}           # type -> its ros2msg text, read once
         self.channels: Dict[str, int] = {}
         self.subscriptions: List = []
+        self.held: Dict[str, bytes] = {}              # HELD topic -> its last message
 
     def subscribe(self, timeout: float = 10.0) -> List[str]:
         """Subscribe to every wanted topic the graph publishes (their types are looked up in
@@ -100,7 +106,8 @@ class Recorder:
             self.types[topic] = type_name
             self.schemas.setdefault(type_name, message_definition(type_name).encode())
             self.subscriptions.append(self.node.create_subscription(
-                message_class(type_name), topic, lambda data, t=topic: self._on(t, data), QOS, raw=True))
+                message_class(type_name), topic, lambda data, t=topic: self._on(t, data),
+                HELD_QOS if topic in HELD else QOS, raw=True))
         return [wanted[t] for t in wanted if t not in found]
 
     def start(self, path: Path) -> None:
@@ -114,6 +121,9 @@ class Recorder:
             for topic, type_name in self.types.items():
                 schema = self.writer.register_schema(type_name, SchemaEncoding.ROS2, self.schemas[type_name])
                 self.channels[topic] = self.writer.register_channel(topic, MessageEncoding.CDR, schema)
+            now = time.time_ns()
+            for topic, data in self.held.items():
+                self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now)
 
     def stop(self) -> None:
         with self.lock:
@@ -128,6 +138,8 @@ class Recorder:
     def _on(self, topic: str, data: bytes) -> None:
         now = time.time_ns()
         with self.lock:
+            if topic in HELD:
+                self.held[topic] = data
             if self.writer is not None:
                 self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now)
 

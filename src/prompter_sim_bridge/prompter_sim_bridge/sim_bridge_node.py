@@ -3,7 +3,8 @@
 Publishes the camera (colour, REP-118 depth, ground-truth instances + labels, a CameraInfo beside
 each image under its stamp and a latched one on camera/camera_info; with
 ``depth_sensor`` on, also the modelled depth camera's reading registered to the colour image),
-the agent and optical-frame poses, and the episode status; serves reset / execute / evaluate.
+the agent and optical-frame poses, REP-105 frames on /tf and /tf_static with odometry on
+``odom``, and the episode status; serves reset / execute / evaluate.
 Ground truth leaves this node only through the depth and instance topics, the evaluate service
 and the text of its answers and status (for people: the controller reads the result code only).
 All frames of one observation share one header stamp, so consumers can pair them.
@@ -14,17 +15,22 @@ import sys
 import threading
 
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 from prompter_interfaces.msg import InstanceLabel, InstanceLabels, SimStatus, TaskPlan
 from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, ResetEpisode
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
+from prompter_common import frames
 from prompter_common.action_result import ActionResult
 from prompter_common.camera import yaw_to_quaternion
-from prompter_common.ros.conversions import ImageError, camera_info, from_image, pose_stamped, to_image
-from prompter_common.ros.node_support import FRAMES, LATCHED, ConfigError, choice, declare, declare_profile, main_for, switch
+from prompter_common.ros.conversions import (ImageError, camera_info, from_image, odometry_msg, pose_stamped,
+                                             to_image, transform_stamped)
+from prompter_common.ros.node_support import (FRAMES, LATCHED, TF, TF_STATIC, ConfigError, choice, declare,
+                                              declare_profile, main_for, switch)
 
 from . import episodes, feasible, goals
 from .world.depth_sensor import DepthSensor
@@ -63,6 +69,12 @@ class SimBridgeNode(Node):
         streams = ["camera/color", "camera/depth", "camera/instances"] + \
             (["camera/aligned_depth_to_color"] if sensor == "on" else [])
         self.pub_infos = [self.create_publisher(CameraInfo, f"{s}/camera_info", FRAMES) for s in streams]
+        # REP-105 frames (prompter_common/frames.py): map -> odom -> base_link -> camera_link on
+        # /tf under each observation's stamp, the optical frame's fixed turn on /tf_static
+        self.pub_tf = self.create_publisher(TFMessage, "/tf", TF)
+        self.pub_tf_static = self.create_publisher(TFMessage, "/tf_static", TF_STATIC)
+        self.pub_odom = self.create_publisher(Odometry, "odom", FRAMES)
+        self.start = None                    # the episode's start pose: where odom lies in map
         self.pub_agent = self.create_publisher(PoseStamped, "agent/pose", FRAMES)
         self.pub_camera = self.create_publisher(PoseStamped, "camera/pose", FRAMES)
         self.pub_status = self.create_publisher(SimStatus, "sim/status", LATCHED)
@@ -74,6 +86,10 @@ class SimBridgeNode(Node):
         self.create_service(Trigger, "sim/publish_observation", self.on_publish_observation)
         self.info = camera_info(self.world.intrinsics, self.header(self.optical_frame))
         self.pub_info.publish(self.info)
+        stamp = self.info.header.stamp
+        self.pub_tf_static.publish(TFMessage(transforms=[
+            transform_stamped((parent, self.optical_frame if child == frames.OPTICAL else child, xyz, q), stamp)
+            for parent, child, xyz, q in frames.static()]))
         self.get_logger().info(f"sim up: {scenes} scenes, robot {self.profile.name}")
 
     def header(self, frame_id: str, stamp=None) -> Header:
@@ -101,6 +117,11 @@ class SimBridgeNode(Node):
         for pub in self.pub_infos:
             if read(pub):
                 pub.publish(self.info)
+        if self.start is not None:
+            moving = frames.moving(self.start, obs.agent_pose, self.profile.camera.height, obs.horizon_deg)
+            moving[0] = (self.frame_id,) + moving[0][1:]
+            self.pub_tf.publish(TFMessage(transforms=[transform_stamped(t, stamp) for t in moving]))
+            self.pub_odom.publish(odometry_msg(moving[1], stamp))
         x, y, yaw = obs.agent_pose
         self.pub_agent.publish(pose_stamped((x, y, 0.0), yaw_to_quaternion(yaw), self.header(self.frame_id, stamp)))
         position, quaternion = obs.camera_pose
@@ -126,6 +147,7 @@ class SimBridgeNode(Node):
                 response.success, response.message = False, f"could not load {request.episode_id!r}: {e}"
                 return response
             obs = self.world.reset(scene)
+            self.start = obs.agent_pose
             self.infeasible = feasible.infeasible(self.world)   # of the scene as it starts
             self.episode_id = request.episode_id
             response.success, response.message = True, f"episode {request.episode_id} loaded"

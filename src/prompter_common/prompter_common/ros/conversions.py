@@ -5,8 +5,10 @@ Imports message types only (no rclpy), so cores and tests can use it without a R
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import Pose, PoseStamped
+from geometry_msgs.msg import Pose, PoseStamped, TransformStamped
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
 
 from ..camera import Intrinsics
 
@@ -94,3 +96,22 @@ def from_pose(pose: Pose):
     """(position (3,), quaternion (x, y, z, w)) of a Pose."""
     p, q = pose.position, pose.orientation
     return np.array([p.x, p.y, p.z]), (q.x, q.y, q.z, q.w)
+
+
+def transform_stamped(transform, stamp) -> TransformStamped:
+    """A ``frames`` transform (parent, child, xyz, quaternion) as a TransformStamped."""
+    parent, child, (x, y, z), (qx, qy, qz, qw) = transform
+    msg = TransformStamped(header=Header(stamp=stamp, frame_id=parent), child_frame_id=child)
+    t, r = msg.transform.translation, msg.transform.rotation
+    t.x, t.y, t.z = float(x), float(y), float(z)
+    r.x, r.y, r.z, r.w = float(qx), float(qy), float(qz), float(qw)
+    return msg
+
+
+def odometry_msg(transform, stamp) -> Odometry:
+    """nav_msgs/Odometry of the odom -> base_link transform (exact, so no covariance; the
+    simulator's moves are discrete, so no twist)."""
+    parent, child, xyz, q = transform
+    msg = Odometry(header=Header(stamp=stamp, frame_id=parent), child_frame_id=child)
+    msg.pose.pose = to_pose(xyz, q)
+    return msg

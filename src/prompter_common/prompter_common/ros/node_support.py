@@ -34,6 +34,11 @@ LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
 FRAMES = QoSProfile(depth=5, history=HistoryPolicy.KEEP_LAST,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
+# tf2_ros's own choices: /tf reliable with a deep queue (bursts of transforms), /tf_static latched.
+TF = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+TF_STATIC = LATCHED
+
 
 class ConfigError(RuntimeError):
     """A parameter or profile the node cannot run with; main() exits 2 with the message."""
