@@ -14,6 +14,11 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>  <!-- the learned instruction parser (transformers, MiniLM) -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-safetensors</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-transformers</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
