@@ -44,3 +44,4 @@
     explore_unseen: "on"
     same_word: "on"
     try_where_blocked: "on"
+    min_confidence: 0.08     # half the lowest parse confidence of train's goals (every 10th trajectory)

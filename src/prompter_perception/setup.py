@@ -24,6 +24,7 @@ setup(
             'prompter-language-train = prompter_perception.language.train:main',
             'prompter-language-eval = prompter_perception.language.evaluate:main',
             'prompter-language-parse = prompter_perception.language.parser:main',
+            'prompter-language-refusal = prompter_perception.language.foreign:main',
             'prompter-vision-train = prompter_perception.vision.train:main',
             'prompter-vision-eval = prompter_perception.vision.evaluate:main',
         ],

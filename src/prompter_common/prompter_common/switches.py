@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Dict, Optional, Tuple, Union
@@ -142,6 +141,10 @@ _ALL = (
            "with the target found nowhere, the rest of the plan asks for a class English calls by the same "
            "word instead, each once (a butter knife for \"the knife\", a side table for \"the table\", a desk "
            "lamp for \"the lamp\"; `vocabulary.same_word`)", choices=("on", "off")),
+    Switch("min_confidence", "controller", "min_confidence",
+           "an instruction whose parse is less sure than this is refused at once (\"instruction not "
+           "understood\") instead of carried out as a guess; `prompter-language-refusal` measures it",
+           low=0.0, high=1.0, values_text="a confidence from 0 to 1 (0: refuse nothing)"),
     Switch("profile", "*", "profile", "which robot",
            values_text="a `robot_profiles` name or a path to a YAML file"),
     Switch("instructions", "runner", "instructions",
@@ -151,14 +154,16 @@ _ALL = (
 
 
 def config_dir() -> Path:
-    """config/ of the source tree, or its installed copy (share/prompter_common/config)."""
+    """config/ of the source tree, or its installed copy (share/prompter_common/config, found
+    through the ament index in a colcon install)."""
     env = os.environ.get("PROMPTER_CONFIG_DIR")
     if env:
         return Path(env)
     for parent in Path(__file__).resolve().parents:
         if (parent / "config" / "default.yaml").is_file():
             return parent / "config"
-    return Path(sys.prefix) / "share" / "prompter_common" / "config"
+    from .share import installed
+    return installed("config")
 
 
 def _parameters(name: str) -> Dict[Tuple[str, str], object]:

@@ -32,7 +32,7 @@ from prompter_common.ros.conversions import from_image, from_pose, intrinsics_fr
 from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, declare,
                                           declare_profile, main_for, switch)
 
-from .episode_loop import CANCELLED, run_policy
+from .episode_loop import CANCELLED, refusal, run_policy
 from .policy import Decision, Frame, MapView, Policy
 from .switch_params import policy_params
 
@@ -214,6 +214,9 @@ class ControllerNode(Node):
         result.plan = parsed.plan            # the benchmark tells language errors from the rest by it
         if not parsed.success:
             return False, 0, f"language: {parsed.message}"
+        why = refusal(parsed.plan.confidence, self.params.min_confidence)
+        if why:
+            return False, 0, why
         subtasks = [(s.object_class, s.action) for s in parsed.plan.subtasks]
         policy = Policy(self.profile, self.params, self.collocation_probs if self.params.search == "llm" else None)
         policy.reset(subtasks)

@@ -16,6 +16,15 @@ class Outcome:
 
 
 CANCELLED = "cancelled"
+NOT_UNDERSTOOD = "instruction not understood"
+
+
+def refusal(confidence: float, min_confidence: float) -> str:
+    """Why a parse is too unsure to act on ('' when it is not): a robot asked in a language its
+    parser never learned stops at once instead of carrying out a guess."""
+    if confidence < min_confidence:
+        return f"{NOT_UNDERSTOOD} (parse confidence {confidence:.2f} < min_confidence {min_confidence:g})"
+    return ""
 
 
 def run_policy(policy, observe: Callable[[], Tuple[object, object]],

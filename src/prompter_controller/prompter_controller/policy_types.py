@@ -35,6 +35,7 @@ class PolicyParams:
     explore_unseen: bool = True               # unmapped landmarks' mass sends search to the frontier
     same_word: bool = True                    # nowhere a Knife: look for what English also calls one
     try_where_blocked: bool = True            # blocked nearing a target in view: act if in the arm's reach
+    min_confidence: float = 0.0               # a parse less sure than this is refused (episode_loop.refusal)
     seed: int = 0
     max_search_goals: int = 12                # then open containers
     min_mask_pixels: int = 10                 # an object deep in a basin shows 20-40 pixels

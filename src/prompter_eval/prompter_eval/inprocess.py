@@ -23,7 +23,7 @@ from prompter_sim_bridge.world.scene import Scene
 from prompter_sim_bridge.world.world import World
 
 from prompter_controller.policy import Frame, MapView, Policy, PolicyParams
-from prompter_controller.episode_loop import run_policy
+from prompter_controller.episode_loop import refusal, run_policy
 from prompter_controller.switch_params import policy_params
 
 from .run_log import RunError, RunLog, describe
@@ -78,10 +78,11 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     cannot = infeasible(world)                 # of the scene as it starts, as the sim node says it
     ep = world.scene.episode
     truth = expand(Task(ep.task_type, ep.object, ep.parent, ep.mrecep, ep.toggle, ep.sliced))
-    parsed = truth
+    parsed, refused = truth, ""
     if parser is not None:
         from prompter_perception.language.parser import join
-        parsed = parser.parse(join(ep.instruction, ep.high_descs if instructions == "goal+steps" else ())).task
+        parse = parser.parse(join(ep.instruction, ep.high_descs if instructions == "goal+steps" else ()))
+        parsed, refused = parse.task, refusal(parse.confidence, params.min_confidence)
     plan = parsed.subtasks
     smap = SemanticMap(camera_height=profile.camera.height, **(map_params or {}))
     if params.search == "llm" and collocation is None:
@@ -105,7 +106,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
         obs[0] = result.observation
         return result.code, result.done, ""
 
-    reason = run_policy(policy, observe, act, max_steps).reason
+    reason = refused or run_policy(policy, observe, act, max_steps).reason
     names = world.built.name_of
     goal = evaluate(world.scene, world.holding, {names[i] for i in world.obs.labels if i in names})
     record = {"episode": ep.id, "success": goal.satisfied, "conditions_met": goal.met,
