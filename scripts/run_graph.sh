@@ -18,10 +18,12 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -f "$params" ] || { echo "run_graph: no parameter file $params" >&2; exit 2; }
-prompter-profile-check "$profile" >/dev/null || exit 2
+# modules, not console scripts: under a sourced colcon install these are the install's
+PY="$VENV/bin/python"
+"$PY" -m prompter_common.profile_check "$profile" >/dev/null || exit 2
 
 # "PKG EXE" of every node, as prompter_common/launch.py lists them (the one list of the graph)
-mapfile -t NODES < <("$VENV/bin/python" -c "from prompter_common.launch import NODES; print(*(f'{p} {e}' for p, e in NODES), sep='\n')")
+mapfile -t NODES < <("$PY" -c "from prompter_common.launch import NODES; print(*(f'{p} {e}' for p, e in NODES), sep='\n')")
 [ ${#NODES[@]} -gt 0 ] || { echo "run_graph: no node list (run scripts/setup.sh)" >&2; exit 2; }
 declare -A PIDS=()
 
@@ -58,7 +60,7 @@ dead_node() {  # prints the name of a node whose process has exited, if any
 }
 
 # up = every node's name is in the ROS graph (asked over DDS, as any client would see it)
-prompter-wait-nodes --timeout "$timeout" "${!PIDS[@]}" &
+"$PY" -m prompter_common.ros.wait_nodes --timeout "$timeout" "${!PIDS[@]}" &
 waiter=$!
 while kill -0 $waiter 2>/dev/null; do
   dead=$(dead_node); [ -n "$dead" ] && break; nap

@@ -86,6 +86,19 @@ def _stop_with_parent():
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG = 1
 
 
+def node_executable(pkg: str, exe: str) -> str:
+    """Where ``ros2 run PKG EXE`` finds a node: ``lib/PKG/EXE`` under the package's prefix in the
+    ament index (a colcon install); else the console script of this Python's environment."""
+    try:
+        from ament_index_python.packages import get_package_prefix
+        path = Path(get_package_prefix(pkg)) / "lib" / pkg / exe
+        if path.is_file():
+            return str(path)
+    except (ImportError, KeyError, ValueError):       # not indexed: PackageNotFoundError is a KeyError
+        pass
+    return str(Path(sys.prefix) / "bin" / exe)
+
+
 class Graph:
     """The six nodes as child processes, in their own ROS domain."""
 
@@ -103,14 +116,13 @@ class Graph:
         self.procs: Dict[str, subprocess.Popen] = {}
 
     def start(self):
-        bindir = Path(sys.prefix) / "bin"
-        for _pkg, exe in NODES:
+        for pkg, exe in NODES:
             # appended: a graph restarted after a failure keeps the failed one's log above
             log = open(self.log_dir / f"{exe}.log", "a")
             log.write(f"=== {exe} started {time.strftime('%Y-%m-%d %H:%M:%S')} ===\n")
             log.flush()
             self.procs[exe] = subprocess.Popen(
-                [str(bindir / exe), "--ros-args", "--params-file", self.params_file],
+                [node_executable(pkg, exe), "--ros-args", "--params-file", self.params_file],
                 env=self.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
                 preexec_fn=_stop_with_parent)
         return self

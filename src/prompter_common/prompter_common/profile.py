@@ -90,7 +90,8 @@ class RobotProfile(_Strict):
 
 
 def profiles_dir() -> Path:
-    """Where named profiles live: $PROMPTER_PROFILES_DIR, the source tree, or the installed share dir."""
+    """Where named profiles live: $PROMPTER_PROFILES_DIR, the source tree, the package's share dir
+    in the ament index (a colcon install), or this Python's environment's share dir."""
     env = os.environ.get("PROMPTER_PROFILES_DIR")
     if env:
         return Path(env)
@@ -98,8 +99,8 @@ def profiles_dir() -> Path:
     for parent in here.parents:  # running from a checkout: <root>/src/prompter_common/prompter_common
         if (parent / "robot_profiles").is_dir():
             return parent / "robot_profiles"
-    import sys
-    return Path(sys.prefix) / "share" / "prompter_common" / "robot_profiles"
+    from .share import installed
+    return installed("robot_profiles")
 
 
 def resolve_profile(name_or_path: Union[str, Path]) -> Path:
