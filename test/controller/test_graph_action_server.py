@@ -1,31 +1,23 @@
 """follow_instruction as a robot's action server: one goal at a time, a cancel honoured within a
-step (the result says "cancelled"), feedback every step; the graph's nodes in this process."""
+step (the result says "cancelled"), feedback every step; the six nodes each in its own process."""
+import os
+import threading
+
 import pytest
+import rclpy
 from action_msgs.msg import GoalStatus
 from helpers import wait_for
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.srv import ResetEpisode
-from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
-from prompter_common.launch import node_parameters, parse_sets
-from prompter_common.ros.node_support import LockedActionClient
-from prompter_controller.controller_node import ControllerNode
+from prompter_common.launch import Graph, node_parameters, parse_sets
+from prompter_common.ros.node_support import LockedActionClient, QueueOnceExecutor
 from prompter_eval.run_episode import call
-from prompter_mapping.semantic_map_node import SemanticMapNode
-from prompter_perception.language_node import LanguageNode
-from prompter_perception.vision_node import VisionNode
-from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 EPISODE = "procedural/room/pick_and_place_simple/0"
-
-
-def _overrides(params: dict, node: str):
-    values = {**params.get("/**", {}).get("ros__parameters", {}),
-              **params.get(f"/{node}", {}).get("ros__parameters", {})}
-    return [Parameter(k, value=v) for k, v in values.items()]
 
 
 def _done(future, timeout=30.0):
@@ -34,13 +26,27 @@ def _done(future, timeout=30.0):
 
 
 @pytest.mark.timeout(240)
-def test_one_goal_at_a_time_and_a_cancel_stops_it_within_a_step(graph):
+def test_one_goal_at_a_time_and_a_cancel_stops_it_within_a_step(ros_context, tmp_path):
     params = node_parameters(None, parse_sets(["language=oracle", "search=uniform"]),
-                             {"sim_bridge": {"scenes": "procedural"}})
-    for factory, name in ((SimBridgeNode, "sim_bridge"), (LanguageNode, "language"), (VisionNode, "vision"),
-                          (SemanticMapNode, "semantic_map"), (ControllerNode, "controller")):
-        graph.add(factory, parameter_overrides=_overrides(params, name))
-    client = graph.client_node()
+                             {"sim_bridge": {"scenes": "procedural"},
+                              "collocation": {"cache_dir": str(tmp_path / "collocation_cache")}})
+    graph = Graph(params, domain_id=int(os.environ["ROS_DOMAIN_ID"]), log_dir=str(tmp_path)).start()
+    client = rclpy.create_node("action_client", context=ros_context)
+    executor = QueueOnceExecutor(num_threads=2, context=ros_context)
+    executor.add_node(client)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    try:
+        graph.wait_up(client, timeout=90)
+        _follow(client)
+        assert graph.dead() is None
+        assert "goal refused: still following" in (tmp_path / "controller.log").read_text()   # and why
+    finally:
+        executor.shutdown()
+        client.destroy_node()
+        graph.stop()
+
+
+def _follow(client):
     assert call(client, Trigger, "semantic_map/reset", Trigger.Request()).success
     reset = call(client, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=EPISODE), 120.0)
     assert reset.success, reset.message

@@ -38,7 +38,7 @@ def test_an_instruction_the_parser_does_not_understand_is_refused_before_any_act
     from prompter_common.switches import SWITCHES
 
     assert float(SWITCHES["min_confidence"].default) == 0.08
-    parser, profile = LearnedParser(threads=1), load_profile("alfred_agent")
+    parser, profile = LearnedParser(), load_profile("alfred_agent")   # threads=1 would pin torch for the session
     params = PolicyParams(search="uniform", min_confidence=0.08)
     scene = copy.deepcopy(episodes.make_source("procedural").load("procedural/room/pick_and_place_simple/0"))
     scene.episode.instruction = "Bring den Wecker zum Bett und leg ihn dort ab."
