@@ -14,14 +14,12 @@ from __future__ import annotations
 import math
 from typing import List, Tuple
 
+from .camera import yaw_to_quaternion
+
 MAP, ODOM, BASE, CAMERA, OPTICAL = "map", "odom", "base_link", "camera_link", "camera_color_optical_frame"
 Transform = Tuple[str, str, Tuple[float, float, float], Tuple[float, float, float, float]]
 # camera_link (x forward, y left, z up) -> optical (z forward, x right, y down): REP-103's turn
 OPTICAL_TURN = (-0.5, 0.5, -0.5, 0.5)
-
-
-def yaw_quaternion(yaw: float) -> Tuple[float, float, float, float]:
-    return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
 def pitch_quaternion(pitch: float) -> Tuple[float, float, float, float]:
@@ -42,8 +40,8 @@ def moving(start: Tuple[float, float, float], pose: Tuple[float, float, float], 
            horizon_deg: float) -> List[Transform]:
     """The transforms for /tf at one observation: map -> odom -> base_link -> camera_link."""
     ox, oy, oyaw = odometry(start, pose)
-    return [(MAP, ODOM, (start[0], start[1], 0.0), yaw_quaternion(start[2])),
-            (ODOM, BASE, (ox, oy, 0.0), yaw_quaternion(oyaw)),
+    return [(MAP, ODOM, (start[0], start[1], 0.0), yaw_to_quaternion(start[2])),
+            (ODOM, BASE, (ox, oy, 0.0), yaw_to_quaternion(oyaw)),
             (BASE, CAMERA, (0.0, 0.0, camera_height), pitch_quaternion(math.radians(horizon_deg)))]
 
 

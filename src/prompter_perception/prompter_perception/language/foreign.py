@@ -61,12 +61,11 @@ def samples(n: int = 1000, seed: int = 0) -> List[str]:
 
 def alfred_goals(root: str, split: str, every: int = 1) -> List[str]:
     """The goal annotations of every ``every``-th trajectory of an ALFRED split."""
-    import json
-    from pathlib import Path
-    files = sorted(Path(root, "json_2.1.0", split).glob("*/*/traj_data.json"))
-    if not files:
-        raise FileNotFoundError(f"no trajectories under {Path(root, 'json_2.1.0', split)}")
-    return [a["task_desc"] for f in files[::every] for a in json.loads(f.read_text())["turk_annotations"]["anns"]]
+    from .data import load_split
+    trajectories: dict = {}
+    for ex in load_split(root, split):          # in sorted path order, annotations together
+        trajectories.setdefault(ex.source.split("#")[0], []).append(ex.goal)
+    return [g for goals in list(trajectories.values())[::every] for g in goals]
 
 
 def main(argv=None) -> int:
@@ -92,9 +91,10 @@ def main(argv=None) -> int:
     def confidences(texts):
         return np.array([p.confidence for i in range(0, len(texts), 32) for p in parser.parse_batch(texts[i:i + 32])])
 
+    from .data import DataError
     try:
         sets = [(f"{s} goals", alfred_goals(a.alfred_root, s, a.every)) for s in (a.split or ["train"])]
-    except FileNotFoundError as e:
+    except DataError as e:
         print(f"prompter-language-refusal: {e}", file=sys.stderr)
         return 2
     for name, texts in sets + [("not understandable", samples())]:

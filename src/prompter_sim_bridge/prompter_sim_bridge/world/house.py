@@ -23,7 +23,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from . import builder
-from .procedural import (GRID, WALL_T, Box2, IdMaker, _all_approachable, _footprint, _largest_component,
+from .procedural import (GRID, WALL_T, Box2, IdMaker, _all_approachable, _footprint, _gap, _largest_component,
                          _put_on, _r, _snap, _wrap, furnish, room_specs)
 from .scene import AgentStart, Episode, Room, Scene, Wall
 
@@ -267,14 +267,6 @@ def _door_keep(axis, pos, c, rect: Box2) -> Box2:
 
 
 # -- the shortest arm ---------------------------------------------------------------------------
-def _gap(cells: np.ndarray, box: Box2) -> float:
-    """Horizontal distance from the nearest of ``cells`` to a box."""
-    x0, x1, y0, y1 = box
-    dx = np.maximum(np.maximum(x0 - cells[:, 0], cells[:, 0] - x1), 0.0)
-    dy = np.maximum(np.maximum(y0 - cells[:, 1], cells[:, 1] - y1), 0.0)
-    return float(np.min(np.hypot(dx, dy)))
-
-
 def _object_box(cls: str, x: float, y: float, yaw: float) -> Box2:
     sx, sy, _ = builder.object_spec(cls)["size"]
     return _footprint(x, y, yaw, sx, sy)

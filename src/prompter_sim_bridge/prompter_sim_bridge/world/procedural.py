@@ -335,12 +335,17 @@ def _all_approachable(recs, cells: np.ndarray, reach: float = 1.0) -> bool:
     below the 1.5 m arm)."""
     for r in recs:
         sx, sy, _ = builder.recep_size(r)
-        x0, x1, y0, y1 = _footprint(r.x, r.y, r.yaw, sx, sy)
-        dx = np.maximum(np.maximum(x0 - cells[:, 0], cells[:, 0] - x1), 0.0)
-        dy = np.maximum(np.maximum(y0 - cells[:, 1], cells[:, 1] - y1), 0.0)
-        if not np.any(np.hypot(dx, dy) <= reach):
+        if _gap(cells, _footprint(r.x, r.y, r.yaw, sx, sy)) > reach:
             return False
     return True
+
+
+def _gap(cells: np.ndarray, box: Box2) -> float:
+    """Horizontal distance from the nearest of ``cells`` (N, 2) to a box."""
+    x0, x1, y0, y1 = box
+    dx = np.maximum(np.maximum(x0 - cells[:, 0], cells[:, 0] - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - cells[:, 1], cells[:, 1] - y1), 0.0)
+    return float(np.min(np.hypot(dx, dy)))
 
 
 # -- small helpers ----------------------------------------------------------------------------
