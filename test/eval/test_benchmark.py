@@ -103,7 +103,7 @@ def test_a_killed_controller_marks_its_episode_and_the_run_goes_on(tmp_path):
     from prompter_common.launch import node_parameters
     long_one = "procedural/room/pick_two_obj_and_place/0"
     args = argparse.Namespace(out=str(tmp_path), instructions="goal", timeout=120.0,
-                              domain_base=int(os.environ["ROS_DOMAIN_ID"]), record=False, record_topics=[])
+                              domains=[int(os.environ["ROS_DOMAIN_ID"])], record=False, record_topics=[])
     todo = queue.Queue()
     for eid in (long_one, IDS[0]):
         todo.put(eid)

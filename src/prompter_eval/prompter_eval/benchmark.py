@@ -1,7 +1,7 @@
 """``prompter-benchmark``: episodes through the real node graph, the paper's metrics at the end.
 
-Each worker owns one graph (the six nodes as processes) in its own ROS_DOMAIN_ID and a client
-node in the same domain; episodes are handed out in the set's listed order.  Every finished
+Each worker owns one graph (the six nodes as processes) in its own ROS domain, checked free
+first, and a client node in the same domain; episodes are handed out in the set's listed order.  Every finished
 episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a
 node that died marks its episode as an error with the reason and its graph is restarted, and the run
 ends with ``OUT/summary.json``, ``OUT/report.md`` and the line
@@ -27,10 +27,9 @@ from typing import List, Optional
 
 import rclpy
 from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
-from rclpy.context import Context
-from rclpy.signals import SignalHandlerOptions
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
+from prompter_common.ros.domains import MAX_DOMAIN, DomainBusy, allocate, init_client, require_free
 from prompter_common.ros.node_support import QueueOnceExecutor
 from prompter_sim_bridge import episodes, failure_modes, metrics
 
@@ -39,8 +38,7 @@ from .recorder import DEFAULT_TOPICS, Recorder
 from .run_log import RunError, RunLog, describe
 from .run_episode import Cancelled, call, run_episode
 
-DOMAIN_BASE = 100          # worker k runs in ROS_DOMAIN_ID base + k (the test suite uses 20..99)
-MAX_DOMAIN = 101           # the highest domain id ROS 2 calls safe on Linux (ports of 0..101)
+DOMAIN_BASE = 100          # the workers' first ROS domain (the test suite uses 20..99)
 
 
 class Worker(threading.Thread):
@@ -53,10 +51,8 @@ class Worker(threading.Thread):
         self.failure: Optional[str] = None
 
     def run(self):
-        domain = self.args.domain_base + self.k
-        ctx = Context()
-        # Ctrl-C belongs to the main thread (it stops the run), not to rclpy's handler.
-        rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        domain = self.args.domains[self.k]
+        ctx = init_client(domain)      # Ctrl-C belongs to the main thread: it stops the run
         node = rclpy.create_node(f"prompter_benchmark_{self.k}", context=ctx)
         executor = QueueOnceExecutor(num_threads=2, context=ctx)
         executor.add_node(node)
@@ -76,9 +72,12 @@ class Worker(threading.Thread):
                     eid = self.todo.get_nowait()
                 except queue.Empty:
                     return
-                if self.graph is None:
-                    self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
-                    self.graph.wait_up(node, timeout=120.0)
+                lost = self.graph.dead() if self.graph is not None else None
+                if lost:                              # a node lost between episodes costs no episode
+                    print(f"prompter-benchmark: worker {self.k}: {lost}; graph restarted before {eid}",
+                          file=sys.stderr)
+                if self.graph is None or lost:
+                    self._fresh_graph(node, domain, logs)
                 if recorder is not None and not recorder.types:
                     absent = recorder.subscribe()
                     if absent:
@@ -87,6 +86,7 @@ class Worker(threading.Thread):
                 self.current = eid
                 if recorder is not None:
                     recorder.start(Path(self.args.out) / "recordings" / (_file_name(eid) + ".mcap"))
+                record = None
                 try:
                     record = run_episode(node, eid, self.args.instructions, self.args.timeout, picture=picture,
                                          cancel=self.stop, watch=self.graph.dead)
@@ -100,20 +100,17 @@ class Worker(threading.Thread):
                     record = {"episode": eid, "success": False, "conditions_met": 0, "conditions_total": 0,
                               "steps": 0, "expert_steps": 0, "failed_actions": 0,
                               "error": f"{e}" + (f" ({dead})" if dead and dead not in str(e) else "")}
-                    self.graph.stop()                  # a fresh graph for the next episode,
-                    self.graph.wait_gone(node)         # once the old one has left the graph
-                    self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
-                    self.graph.wait_up(node, timeout=120.0)
-                    record.update(_totals(node, eid, self.stop))
-                    record["failure_mode"] = failure_modes.failure_mode(record)
+                    self._fresh_graph(node, domain, logs)     # for the next episode
+                    record.update(_totals(node, eid, self.stop, self.graph.dead))
                 finally:
                     if recorder is not None:
                         recorder.stop()               # the file is complete whatever happened
-                record.update(worker=self.k, task_type=metrics.task_type(record))
-                self.results.add(record)
-                self.bar.update(1)
-                s = metrics.summarize(self.results.records)
-                self.bar.set_postfix_str(f"SR {s['SR']:.1f}%")
+                    if record is not None:            # written even when the graph will not restart
+                        record.setdefault("failure_mode", failure_modes.failure_mode(record))
+                        record.update(worker=self.k, domain=domain, task_type=metrics.task_type(record))
+                        self.results.add(record)
+                        self.bar.update(1)
+                        self.bar.set_postfix_str(f"SR {metrics.summarize(self.results.records)['SR']:.1f}%")
         except Exception as e:                         # a graph that cannot start: say why, stop the run
             self.failure = f"worker {self.k}: {type(e).__name__}: {e}"
             self.stop.set()
@@ -123,6 +120,23 @@ class Worker(threading.Thread):
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
+
+
+    def _fresh_graph(self, node, domain: int, logs: Path, tries: int = 3):
+        """Stop the graph (if any) and start it again, once the old one has left the domain; a
+        node that dies while the graph starts (killed, out of memory) costs another try."""
+        for attempt in range(1, tries + 1):
+            try:
+                if self.graph is not None:
+                    self.graph.stop()
+                    self.graph.wait_gone(node)
+                self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
+                self.graph.wait_up(node, timeout=120.0)
+                return
+            except RuntimeError as e:
+                if attempt == tries or self.stop.is_set():
+                    raise
+                print(f"prompter-benchmark: worker {self.k}: {e}; starting its graph again", file=sys.stderr)
 
 
 def _file_name(eid: str) -> str:
@@ -139,14 +153,15 @@ def _keep_map(picture: str, maps: Path, eid: str) -> str:
     return f"maps/{name}"
 
 
-def _totals(node, eid: str, cancel) -> dict:
+def _totals(node, eid: str, cancel, watch=None) -> dict:
     """An errored episode's goal conditions and L*, from the fresh graph's sim (so that it counts
     in GC and the PLW weights as an episode with nothing done)."""
     try:
-        reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=eid), 120.0, cancel)
+        reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=eid), 120.0, cancel,
+                     watch)
         if not reset.success:
             return {}
-        ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request(), cancel=cancel)
+        ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request(), cancel=cancel, watch=watch)
         return {"conditions_total": ev.conditions_total, "expert_steps": ev.expert_steps}
     except (TimeoutError, RuntimeError):
         return {}
@@ -217,9 +232,11 @@ def main(argv=None) -> int:
                     help="comma-separated topics for --record (default: camera, poses, map grids, controller)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds one episode may take at most")
     ap.add_argument("--domain-base", type=int, default=None,
-                    help="worker k runs in ROS_DOMAIN_ID BASE+k (default $PROMPTER_DOMAIN_BASE, else 100, or lower "
-                         f"where the workers would pass domain {MAX_DOMAIN})")
+                    help="the workers run in ROS domains BASE..BASE+N-1, refused if one is in use (default "
+                         "$PROMPTER_DOMAIN_BASE; without either, the first free domains from 100 up to "
+                         f"{MAX_DOMAIN}, then down)")
     args = ap.parse_args(argv)
+    chosen = args.domain_base is not None or bool(os.environ.get("PROMPTER_DOMAIN_BASE"))
     args.domain_base = _domain_base(ap, args.domain_base, max(1, args.workers))
     try:
         sets = parse_sets(args.set + ([f"profile={args.profile}"] if args.profile else []))
@@ -230,6 +247,17 @@ def main(argv=None) -> int:
     out = Path(args.out)
     if args.retry_errors and not args.resume:
         ap.error("--retry-errors goes with --resume")
+    try:
+        # domains asked for must be free; the default ones are the first free ones from 100
+        n = max(1, args.workers)
+        if chosen:
+            args.domains = list(range(args.domain_base, args.domain_base + n))
+            require_free(args.domains)
+        else:
+            args.domains = allocate(n, args.domain_base)
+    except DomainBusy as e:
+        print(f"prompter-benchmark: {e}; choose --domain-base", file=sys.stderr)
+        return 2
     try:
         ids = EA.episode_ids(args)
         results = RunLog(out, describe("prompter-benchmark", scenes, split, ids, sets, args.params),

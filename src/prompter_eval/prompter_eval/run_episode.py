@@ -19,6 +19,7 @@ from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
 from std_srvs.srv import Trigger
 
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
+from prompter_common.ros.domains import DomainBusy, init_client, require_free
 from prompter_common.ros.node_support import LockedActionClient, QueueOnceExecutor
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, failure_mode, plan_matches
 
@@ -143,8 +144,14 @@ def main(argv=None) -> int:
         extra["semantic_map"] = {"png_path": os.path.abspath(args.picture)}
     graph = None
     if not args.use_running:
+        domain = int(os.environ.get("ROS_DOMAIN_ID") or 0)
+        try:
+            require_free([domain])       # a second graph would answer this one's requests
+        except DomainBusy as e:
+            print(f"prompter-run-episode: {e}; set ROS_DOMAIN_ID, or --use-running", file=sys.stderr)
+            return 2
         graph = Graph(node_parameters(args.params, sets, extra)).start()
-    rclpy.init()
+    init_client(context=rclpy.get_default_context())
     node = rclpy.create_node("prompter_run_episode")
     executor = QueueOnceExecutor(num_threads=2)
     executor.add_node(node)

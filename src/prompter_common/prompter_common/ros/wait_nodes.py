@@ -10,13 +10,15 @@ import time
 
 import rclpy
 
+from .domains import init_client
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="prompter-wait-nodes", description=__doc__)
     parser.add_argument("names", nargs="+")
     parser.add_argument("--timeout", type=float, default=60.0)
     args = parser.parse_args(argv)
-    rclpy.init(args=[])
+    init_client(context=rclpy.get_default_context())
     node = rclpy.create_node("prompter_wait_nodes")
     missing = set(args.names)
     deadline = time.monotonic() + args.timeout
