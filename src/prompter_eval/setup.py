@@ -29,6 +29,7 @@ setup(
             'prompter-map-agreement = prompter_eval.map_agreement:main',
             'prompter-collocation-analysis = prompter_eval.collocation_analysis:main',
             'prompter-feasible = prompter_eval.feasible_count:main',
+            'prompter-fault-drill = prompter_eval.fault_drill:main',
         ],
     },
 )
