@@ -30,6 +30,7 @@ setup(
             'prompter-collocation-analysis = prompter_eval.collocation_analysis:main',
             'prompter-feasible = prompter_eval.feasible_count:main',
             'prompter-fault-drill = prompter_eval.fault_drill:main',
+            'prompter-tf-picture = prompter_eval.tf_picture:main',
         ],
     },
 )
