@@ -13,6 +13,9 @@ from rclpy.signals import SignalHandlerOptions
 
 MAX_DOMAIN = 101        # the highest domain id ROS 2 calls safe on Linux (ports of 0..101)
 PROBE = "prompter_domain_probe"
+# Fast DDS finds a participant on this machine at once or, when its first announcements are
+# missed, at its next one 3 s later (measured here: 32 of 60 within 0.2 s, the rest 2.5-3.1 s).
+WAIT_S = 4.0
 # Fast DDS forgets a participant that died without saying goodbye after its lease (20 s), so a
 # domain a killed graph used is free again after that long.
 LEASE_S = 25.0
@@ -32,7 +35,7 @@ def init_client(domain_id: Optional[int] = None, context: Optional[Context] = No
     return context
 
 
-def occupants(domains: Iterable[int], wait_s: float = 1.5) -> Dict[int, List[str]]:
+def occupants(domains: Iterable[int], wait_s: float = WAIT_S) -> Dict[int, List[str]]:
     """The nodes found in each domain within ``wait_s`` (one probe participant per domain, all at
     once); a free domain maps to []. Hidden nodes (``_ros2cli_daemon``) and probes do not count."""
     probes = []
@@ -41,17 +44,21 @@ def occupants(domains: Iterable[int], wait_s: float = 1.5) -> Dict[int, List[str
             ctx = init_client(d)
             probes.append((d, ctx, rclpy.create_node(PROBE, context=ctx, start_parameter_services=False,
                                                      enable_rosout=False)))
-        time.sleep(wait_s)              # discovery on localhost answers within a few hundred ms
-        return {d: sorted({f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()
-                           if n != PROBE and not n.startswith("_")})
-                for d, _ctx, node in probes}
+        deadline = time.monotonic() + wait_s
+        while True:                     # until the wait is over or every domain shows a node
+            found = {d: sorted({f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()
+                                if n != PROBE and not n.startswith("_")})
+                     for d, _ctx, node in probes}
+            if all(found.values()) or time.monotonic() > deadline:
+                return found
+            time.sleep(0.05)
     finally:
         for _d, ctx, node in probes:
             node.destroy_node()
             ctx.try_shutdown()
 
 
-def require_free(domains: List[int], patience_s: Optional[float] = None, wait_s: float = 1.5) -> None:
+def require_free(domains: List[int], patience_s: Optional[float] = None, wait_s: float = WAIT_S) -> None:
     """Return once every domain asked for is free; a domain still busy after ``patience_s``
     (default LEASE_S: a killed graph's nodes leave within one lease) raises :class:`DomainBusy`
     naming its nodes."""
@@ -67,7 +74,7 @@ def require_free(domains: List[int], patience_s: Optional[float] = None, wait_s:
                                    for d, names in sorted(busy.items())) + " (another graph or run?)")
 
 
-def allocate(n: int, first: int, wait_s: float = 1.5) -> List[int]:
+def allocate(n: int, first: int, wait_s: float = WAIT_S) -> List[int]:
     """``n`` free domains, from ``first`` upwards to MAX_DOMAIN and then downwards from ``first``;
     candidates are probed ``n`` at a time. Raises :class:`DomainBusy` when fewer are free."""
     candidates = list(range(first, MAX_DOMAIN + 1)) + list(range(first - 1, -1, -1))
