@@ -22,6 +22,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <!-- ray, for prompter-benchmark --engine ray only, comes from requirements.lock -->
 
   <test_depend>python3-pytest</test_depend>
 

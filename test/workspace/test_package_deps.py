@@ -13,6 +13,9 @@ KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "pydantic": "python3-p
         "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm", "mcap": "python3-mcap",
         "torch": "python3-torch", "transformers": "python3-transformers", "safetensors": "python3-safetensors",
         "pybullet": "python3-pybullet"}
+# imported only by an opt-in mode and installed from requirements.lock: Ray for `--engine ray`
+# (a cluster's hosts get it with the project's pins, not from rosdep)
+OPTIONAL = {"ray"}
 PACKAGES = sorted(p.name for p in (REPO / "src").iterdir() if (p / p.name / "__init__.py").exists())
 
 
@@ -30,7 +33,7 @@ def _imports(pkg: str) -> set:
 @pytest.mark.parametrize("pkg", PACKAGES)
 def test_every_import_is_declared_in_package_xml(pkg):
     declared = set(re.findall(r"<(?:\w+_)?depend>\s*([^<\s]+)\s*</", (REPO / "src" / pkg / "package.xml").read_text()))
-    missing = sorted(KEYS.get(m, m) for m in _imports(pkg) if KEYS.get(m, m) not in declared)
+    missing = sorted(KEYS.get(m, m) for m in _imports(pkg) - OPTIONAL if KEYS.get(m, m) not in declared)
     assert not missing, f"src/{pkg}/package.xml lacks <exec_depend> for {', '.join(missing)}"
 
 

@@ -11,12 +11,9 @@ kept in ``OUT/maps``; with ``--record`` its topics go to ``OUT/recordings/<episo
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import os
 import queue
-import re
-import shutil
 import signal
 import sys
 import threading
@@ -25,146 +22,59 @@ from collections import Counter
 from pathlib import Path
 from typing import List, Optional
 
-import rclpy
-from prompter_interfaces.srv import EvaluateEpisode, ResetEpisode
-
 from prompter_common.launch import Graph, SwitchError, node_parameters, parse_sets
-from prompter_common.ros.domains import MAX_DOMAIN, DomainBusy, allocate, init_client, require_free
-from prompter_common.ros.node_support import QueueOnceExecutor
+from prompter_common.ros.domains import MAX_DOMAIN, DomainBusy, allocate, require_free
 from prompter_sim_bridge import episodes, failure_modes, metrics
 
 from . import episode_args as EA
-from .recorder import DEFAULT_TOPICS, Recorder
+from .graph_runner import GraphRunner
+from .recorder import DEFAULT_TOPICS
 from .run_log import RunError, RunLog, describe
-from .run_episode import Cancelled, call, run_episode
+from .run_episode import Cancelled
 
 DOMAIN_BASE = 100          # the workers' first ROS domain (the test suite uses 20..99)
 
 
 class Worker(threading.Thread):
+    """``--engine local``: a thread owning one :class:`GraphRunner`, taking episodes from
+    ``todo`` until it is empty; each record goes to ``results`` as it comes."""
+
     def __init__(self, k: int, parameters: dict, todo: "queue.Queue[str]", results: RunLog, args, bar, stop):
         super().__init__(name=f"worker-{k}", daemon=True)
-        self.k, self.parameters, self.todo, self.results, self.args, self.bar, self.stop = \
-            k, parameters, todo, results, args, bar, stop
-        self.graph: Optional[Graph] = None
+        self.k, self.todo, self.results, self.bar, self.stop = k, todo, results, bar, stop
+        self.runner = GraphRunner(k, args.domains[k], parameters, Path(args.out), args.instructions, args.timeout,
+                                  args.record_topics if args.record else None, stop)
         self.current: Optional[str] = None        # the episode in flight
         self.failure: Optional[str] = None
 
+    @property
+    def graph(self) -> Optional[Graph]:
+        return self.runner.graph
+
     def run(self):
-        domain = self.args.domains[self.k]
-        ctx = init_client(domain)      # Ctrl-C belongs to the main thread: it stops the run
-        node = rclpy.create_node(f"prompter_benchmark_{self.k}", context=ctx)
-        executor = QueueOnceExecutor(num_threads=2, context=ctx)
-        executor.add_node(node)
-        threading.Thread(target=executor.spin, daemon=True).start()
-        logs = Path(self.args.out) / "logs" / f"worker-{self.k}"
-        logs.mkdir(parents=True, exist_ok=True)
-        maps = Path(self.args.out) / "maps"
-        maps.mkdir(exist_ok=True)
-        recorder = Recorder(node, self.args.record_topics) if self.args.record else None
-        picture = str((logs / "map.png").resolve())      # this worker's map node draws here ...
-        params = copy.deepcopy(self.parameters)
-        params.setdefault("/semantic_map", {}).setdefault("ros__parameters", {})["png_path"] = picture
-        self.parameters = params
         try:
+            self.runner.open()
             while not self.stop.is_set():
                 try:
                     eid = self.todo.get_nowait()
                 except queue.Empty:
                     return
-                lost = self.graph.dead() if self.graph is not None else None
-                if lost:                              # a node lost between episodes costs no episode
-                    print(f"prompter-benchmark: worker {self.k}: {lost}; graph restarted before {eid}",
-                          file=sys.stderr)
-                if self.graph is None or lost:
-                    self._fresh_graph(node, domain, logs)
-                if recorder is not None and not recorder.types:
-                    absent = recorder.subscribe()
-                    if absent:
-                        print(f"prompter-benchmark: --record: no such topic in the graph: {', '.join(absent)}",
-                              file=sys.stderr)
+                self.runner.ready(eid)
                 self.current = eid
-                if recorder is not None:
-                    recorder.start(Path(self.args.out) / "recordings" / (_file_name(eid) + ".mcap"))
-                record = None
                 try:
-                    record = run_episode(node, eid, self.args.instructions, self.args.timeout, picture=picture,
-                                         cancel=self.stop, watch=self.graph.dead)
-                    record["map"] = _keep_map(picture, maps, eid)    # ... and each episode's is kept
+                    record = self.runner.episode(self.current)
                 except Cancelled:
                     return                             # interrupted, not failed: it reruns on --resume
-                except (TimeoutError, RuntimeError) as e:
-                    if recorder is not None:
-                        recorder.stop()               # not the restarted graph's first frames
-                    dead = self.graph.dead()
-                    record = {"episode": eid, "success": False, "conditions_met": 0, "conditions_total": 0,
-                              "steps": 0, "expert_steps": 0, "failed_actions": 0,
-                              "error": f"{e}" + (f" ({dead})" if dead and dead not in str(e) else "")}
-                    self._fresh_graph(node, domain, logs)     # for the next episode
-                    record.update(_totals(node, eid, self.stop, self.graph.dead))
-                finally:
-                    if recorder is not None:
-                        recorder.stop()               # the file is complete whatever happened
-                    if record is not None:            # written even when the graph will not restart
-                        record.setdefault("failure_mode", failure_modes.failure_mode(record))
-                        record.update(worker=self.k, domain=domain, task_type=metrics.task_type(record))
-                        self.results.add(record)
-                        self.bar.update(1)
-                        self.bar.set_postfix_str(f"SR {metrics.summarize(self.results.records)['SR']:.1f}%")
+                self.results.add(record)
+                self.bar.update(1)
+                self.bar.set_postfix_str(f"SR {metrics.summarize(self.results.records)['SR']:.1f}%")
+                if self.runner.graph is None:
+                    raise RuntimeError(record["error"])
         except Exception as e:                         # a graph that cannot start: say why, stop the run
             self.failure = f"worker {self.k}: {type(e).__name__}: {e}"
             self.stop.set()
         finally:
-            if self.graph is not None:
-                self.graph.stop()
-            executor.shutdown()
-            node.destroy_node()
-            rclpy.try_shutdown(context=ctx)
-
-
-    def _fresh_graph(self, node, domain: int, logs: Path, tries: int = 3):
-        """Stop the graph (if any) and start it again, once the old one has left the domain; a
-        node that dies while the graph starts (killed, out of memory) costs another try."""
-        for attempt in range(1, tries + 1):
-            try:
-                if self.graph is not None:
-                    self.graph.stop()
-                    self.graph.wait_gone(node)
-                self.graph = Graph(self.parameters, domain_id=domain, log_dir=str(logs)).start()
-                self.graph.wait_up(node, timeout=120.0)
-                return
-            except RuntimeError as e:
-                if attempt == tries or self.stop.is_set():
-                    raise
-                print(f"prompter-benchmark: worker {self.k}: {e}; starting its graph again", file=sys.stderr)
-
-
-def _file_name(eid: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", eid)
-
-
-def _keep_map(picture: str, maps: Path, eid: str) -> str:
-    """Copy the episode's final map picture into ``OUT/maps``; its path relative to OUT."""
-    name = _file_name(eid) + ".png"
-    try:
-        shutil.copyfile(picture, maps / name)
-    except OSError:
-        return ""
-    return f"maps/{name}"
-
-
-def _totals(node, eid: str, cancel, watch=None) -> dict:
-    """An errored episode's goal conditions and L*, from the fresh graph's sim (so that it counts
-    in GC and the PLW weights as an episode with nothing done)."""
-    try:
-        reset = call(node, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=eid), 120.0, cancel,
-                     watch)
-        if not reset.success:
-            return {}
-        ev = call(node, EvaluateEpisode, "sim/evaluate_episode", EvaluateEpisode.Request(), cancel=cancel, watch=watch)
-        return {"conditions_total": ev.conditions_total, "expert_steps": ev.expert_steps}
-    except (TimeoutError, RuntimeError):
-        return {}
+            self.runner.close()
 
 
 def table(records: List[dict]) -> List[str]:
@@ -235,7 +145,21 @@ def main(argv=None) -> int:
                     help="the workers run in ROS domains BASE..BASE+N-1, refused if one is in use (default "
                          "$PROMPTER_DOMAIN_BASE; without either, the first free domains from 100 up to "
                          f"{MAX_DOMAIN}, then down)")
+    ap.add_argument("--engine", choices=("local", "ray"), default="local",
+                    help="local: the workers are threads here; ray: Ray actors, one graph each (--address)")
+    ap.add_argument("--address", default=None,
+                    help="with --engine ray: a running Ray cluster ('auto' for `ray start` here); "
+                         "default: a Ray instance of this run's own on this machine")
+    ap.add_argument("--actor-cpus", type=float, default=1.0,
+                    help="with --engine ray: CPUs Ray reserves per actor (a graph keeps about 2 busy)")
     args = ap.parse_args(argv)
+    if args.engine == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            ap.error("--engine ray needs Ray (pip install ray==2.61.0, pinned in requirements.lock)")
+    elif args.address:
+        ap.error("--address goes with --engine ray")
     chosen = args.domain_base is not None or bool(os.environ.get("PROMPTER_DOMAIN_BASE"))
     args.domain_base = _domain_base(ap, args.domain_base, max(1, args.workers))
     try:
@@ -249,8 +173,11 @@ def main(argv=None) -> int:
         ap.error("--retry-errors goes with --resume")
     try:
         # domains asked for must be free; the default ones are the first free ones from 100
+        # (Ray's actors each claim one on their own host)
         n = max(1, args.workers)
-        if chosen:
+        if args.engine == "ray":
+            args.domains = []
+        elif chosen:
             args.domains = list(range(args.domain_base, args.domain_base + n))
             require_free(args.domains)
         else:
@@ -279,14 +206,19 @@ def main(argv=None) -> int:
     from tqdm import tqdm
     stop = threading.Event()
     bar = tqdm(total=len(ids), initial=len(ids) - todo.qsize(), desc="episodes", unit="ep", file=sys.stderr)
-    workers = [Worker(k, parameters, todo, results, args, bar, stop) for k in range(max(1, args.workers))]
+    workers = [] if args.engine == "ray" else \
+        [Worker(k, parameters, todo, results, args, bar, stop) for k in range(max(1, args.workers))]
     t0 = time.monotonic()
     code = 0
+    failures = []
     # Ctrl-C and a plain kill both stop the run cleanly (graphs stopped, results kept), also when
     # started in the background, where a shell leaves SIGINT ignored.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _interrupt)
     try:
+        if args.engine == "ray":
+            from . import ray_engine
+            failures.append(ray_engine.run(list(todo.queue), parameters, args, results, bar, stop))
         for w in workers:
             w.start()
         while any(w.is_alive() for w in workers):
@@ -297,7 +229,7 @@ def main(argv=None) -> int:
         for w in workers:
             w.join(timeout=30.0)
     bar.close()
-    failures = [w.failure for w in workers if w.failure]
+    failures = [f for f in failures + [w.failure for w in workers] if f]
     if failures:
         print("prompter-benchmark: " + "; ".join(failures), file=sys.stderr)
         code = code or 1

@@ -4,7 +4,9 @@ there (a second graph in one domain answers the first one's requests)."""
 from __future__ import annotations
 
 import os
+import tempfile
 import time
+from pathlib import Path
 from typing import Dict, Iterable, List, Optional
 
 import rclpy
@@ -85,3 +87,24 @@ def allocate(n: int, first: int, wait_s: float = WAIT_S) -> List[int]:
     if len(free) < n:
         raise DomainBusy(f"only {len(free)} of 0..{MAX_DOMAIN} ROS domains are free; {n} needed")
     return sorted(free)
+
+
+def claim(first: int, locks: Optional[Path] = None, wait_s: float = WAIT_S):
+    """A free domain for one graph, held for this process's life: the first from ``first`` (as
+    :func:`allocate` orders them) whose lock file on this host no other process holds and in
+    which no node is found. Returns ``(domain, lock)``; closing ``lock`` (or exiting) frees it.
+    Runners on one host (Ray actors of one or several runs) so never pick the same domain."""
+    import fcntl
+    locks = locks or Path(tempfile.gettempdir()) / "prompter-domains"
+    locks.mkdir(parents=True, exist_ok=True)
+    for d in list(range(first, MAX_DOMAIN + 1)) + list(range(first - 1, -1, -1)):
+        lock = open(locks / f"{d}.lock", "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:                     # another runner on this host holds it
+            lock.close()
+            continue
+        if not occupants([d], wait_s)[d]:
+            return d, lock
+        lock.close()                        # someone else's nodes: not ours to take
+    raise DomainBusy(f"no free ROS domain in 0..{MAX_DOMAIN} on this host")
