@@ -28,7 +28,10 @@ def test_wrong_encoding_and_size_are_named():
     with pytest.raises(ImageError, match="5x4, expected 300x300"):
         from_image(msg, "mono8", (300, 300))
     msg.data = bytes(3)
-    with pytest.raises(ImageError, match="too short"):
+    with pytest.raises(ImageError, match="5x4 mono8 needs 20 bytes, got 3"):
+        from_image(msg, "mono8")
+    msg.data = bytes(27)            # too long is malformed too (it failed in numpy's reshape, uncaught)
+    with pytest.raises(ImageError, match="needs 20 bytes, got 27"):
         from_image(msg, "mono8")
     msg.encoding = "bgr16"
     with pytest.raises(ImageError, match="unsupported"):

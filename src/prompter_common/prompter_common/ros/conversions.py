@@ -41,19 +41,35 @@ def to_image(array: np.ndarray, encoding: str, header=None) -> Image:
     return msg
 
 
-def from_image(msg: Image, encoding: str | tuple = None, shape: tuple = None) -> np.ndarray:
-    """Array view of an Image; ``encoding`` (one or several) and ``shape`` (h, w) are checked."""
+def image_error(msg: Image, encoding: str | tuple = None, shape: tuple = None) -> str:
+    """Why ``msg`` cannot be read as an image of ``encoding`` (one or several) and ``shape``
+    (h, w), in one line, or '' when it can: checks the header against the data, decodes nothing."""
     allowed = (encoding,) if isinstance(encoding, str) else encoding
-    if msg.encoding not in _ENCODINGS:
-        raise ImageError(f"unsupported encoding {msg.encoding!r}; supported: {', '.join(_ENCODINGS)}")
+    if msg.encoding not in _ENCODINGS:   # cut: the text of a bad message can be any length
+        return f"unsupported encoding {msg.encoding[:40]!r}; supported: {', '.join(_ENCODINGS)}"
     if allowed and msg.encoding not in allowed:
-        raise ImageError(f"encoding {msg.encoding!r}, expected {' or '.join(allowed)}")
+        return f"encoding {msg.encoding!r}, expected {' or '.join(allowed)}"
     if shape is not None and (msg.height, msg.width) != tuple(shape):
-        raise ImageError(f"image is {msg.width}x{msg.height}, expected {shape[1]}x{shape[0]}")
+        return f"image is {msg.width}x{msg.height}, expected {shape[1]}x{shape[0]}"
+    if not msg.width or not msg.height:
+        return f"empty image ({msg.width}x{msg.height})"
     dtype, channels = _ENCODINGS[msg.encoding]
     row = msg.width * channels * np.dtype(dtype).itemsize
-    if msg.step < row or len(msg.data) < msg.step * msg.height:
-        raise ImageError(f"data of {len(msg.data)} bytes too short for {msg.width}x{msg.height} {msg.encoding}")
+    if msg.step < row:
+        return f"{msg.width}x{msg.height} {msg.encoding}: step {msg.step} is less than a row's {row} bytes"
+    if len(msg.data) != msg.step * msg.height:   # sensor_msgs/Image: data is step * height bytes, no more
+        return f"{msg.width}x{msg.height} {msg.encoding} needs {msg.step * msg.height} bytes, got {len(msg.data)}"
+    return ""
+
+
+def from_image(msg: Image, encoding: str | tuple = None, shape: tuple = None) -> np.ndarray:
+    """Array view of an Image; ``encoding`` (one or several) and ``shape`` (h, w) are checked
+    (:func:`image_error`: ImageError says what is wrong)."""
+    error = image_error(msg, encoding, shape)
+    if error:
+        raise ImageError(error)
+    dtype, channels = _ENCODINGS[msg.encoding]
+    row = msg.width * channels * np.dtype(dtype).itemsize
     buf = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.step)[:, :row]
     a = buf.copy().view(dtype)
     if msg.is_bigendian != (np.dtype(dtype).byteorder == ">"):
