@@ -25,6 +25,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ..profile import ProfileError, RobotProfile, load_profile
 from ..switches import SWITCHES
+from .parameter_guard import guard_parameter_services
 
 # Latched: late joiners (RViz, a restarted controller) get the last map / plan at once.
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -249,6 +250,7 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoRetu
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = factory()
+        guard_parameter_services(node)   # bad set_parameters requests would end the node
         executor = QueueOnceExecutor(num_threads=threads)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
