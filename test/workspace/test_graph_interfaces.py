@@ -45,6 +45,9 @@ def test_vision_gt_passes_depth_instances_and_labels_through(graph):
     ([], ["Fridge"], "non-empty"),
     (["x" * 500], ["Fridge"], "characters"),
     (["Apple\x07"], ["Fridge"], "non-printable"),
+    # each new name costs the model a minute: these would hold it for hours, not be refused
+    (["Apple"], ["Fridge", "Fridge"], "listed twice"),
+    ([f"Thing{i}" for i in range(300)], ["Fridge"], "at most 200 targets"),
 ])
 def test_collocation_rejects_bad_requests_and_keeps_serving(graph, targets, landmarks, why):
     graph.add(CollocationNode)

@@ -20,12 +20,20 @@ from .collocation import NORMALISATIONS, Collocation, Settings
 from .scorer import ModelError
 
 MAX_NAME = 100
+# names per list, more than any vocabulary's classes: each new name costs the model about a
+# minute, and one request holds the model, so 300 of them would hang every later query for hours
+MAX_NAMES = 200
 
 
 def request_error(targets, landmarks) -> str:
     """Why a request cannot be answered, or '' when it can."""
     if not targets or not landmarks:
         return "targets and landmarks must both be non-empty"
+    if len(targets) > MAX_NAMES or len(landmarks) > MAX_NAMES:
+        return f"at most {MAX_NAMES} targets and {MAX_NAMES} landmarks (got {len(targets)} and {len(landmarks)})"
+    if len(set(landmarks)) < len(landmarks):   # p over the landmarks: one listed twice has no meaning
+        twice = next(l for k, l in enumerate(landmarks) if l in landmarks[:k])
+        return f"landmark {twice[:40]!r} listed twice"
     for name in list(targets) + list(landmarks):
         if not name.strip() or len(name) > MAX_NAME:
             return f"names must be 1 to {MAX_NAME} characters (got {len(name)})"
