@@ -28,8 +28,9 @@ def test_vision_gt_passes_depth_instances_and_labels_through(graph):
     pubs = {t: client.create_publisher(k, t, FRAMES) for t, k in [
         ("camera/depth/image_raw", Image), ("camera/instances/image_raw", Image),
         ("camera/instances/labels", InstanceLabels)]}
-    depth = np.linspace(0.5, 4.0, 12, dtype=np.float32).reshape(3, 4)
-    inst = np.arange(12, dtype=np.int32).reshape(3, 4)
+    # the camera's size (the profile's 300x300): an image of another is dropped as malformed
+    depth = np.linspace(0.5, 4.0, 300 * 300, dtype=np.float32).reshape(300, 300)
+    inst = np.arange(300 * 300, dtype=np.int32).reshape(300, 300)
     labels = InstanceLabels(labels=[InstanceLabel(id=3, class_name="Apple", score=1.0)])
     wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()))
     pubs["camera/depth/image_raw"].publish(to_image(depth, "32FC1"))

@@ -24,7 +24,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from prompter_common.camera import quaternion_to_rotation
-from prompter_common.ros.conversions import ImageError, from_image, to_image
+from prompter_common.ros.conversions import ImageError, from_image, image_error, to_image
 from prompter_common.ros.node_support import FRAMES, ConfigError, declare, declare_profile, main_for, switch
 
 from . import depth as D
@@ -42,6 +42,7 @@ class VisionNode(Node):
             raise ConfigError(f"parameter depth: {self.depth!r} does not go with mode {self.mode} "
                               f"(one of {', '.join(D.SOURCES[self.mode])})")
         strength = switch(self, "noise_strength")
+        self.profile = declare_profile(self)
         seed = declare(self, "noise_seed", 0, "mode noisy: seed of the error model.", read_only=True)
         self.pub_depth = self.create_publisher(Image, "perception/depth/image_raw", FRAMES)
         self.pub_inst = self.create_publisher(Image, "perception/instances/image_raw", FRAMES)
@@ -56,21 +57,25 @@ class VisionNode(Node):
             boost = declare(self, "small_boost", SMALL_BOOST, "mode learned: factor on the probabilities of "
                             "pickupable (small) classes before each pixel's class is chosen.", read_only=True)
             try:
-                self.perceiver = Perceiver(declare_profile(self), weights or None, threads=int(threads),
+                self.perceiver = Perceiver(self.profile, weights or None, threads=int(threads),
                                            min_score=float(min_score), small_boost=float(boost))
             except ModelError as e:
                 raise ConfigError(str(e)) from None
             self.pending = OrderedDict()
             parts = 2 if self.depth == "learned" else 3
-            self.create_subscription(Image, "camera/color/image_raw", lambda m: self._part("rgb", m, parts), FRAMES)
+            rgb = "camera/color/image_raw"
+            self.create_subscription(Image, rgb, self._image(rgb, "rgb8", lambda m: self._part("rgb", m, parts)),
+                                     FRAMES)
             self.create_subscription(PoseStamped, "camera/pose", lambda m: self._part("pose", m, parts), FRAMES)
             if self.depth != "learned":
                 topic = D.SENSOR_TOPIC if self.depth == "sensor" else "camera/depth/image_raw"
-                self.create_subscription(Image, topic, lambda m: self._part("depth", m, parts), FRAMES)
+                self.create_subscription(Image, topic, self._image(topic, "32FC1",
+                                                                   lambda m: self._part("depth", m, parts)), FRAMES)
         elif self.mode == "gt":
             topic = D.SENSOR_TOPIC if self.depth == "sensor" else "camera/depth/image_raw"
-            self.create_subscription(Image, topic, self.pub_depth.publish, FRAMES)
-            self.create_subscription(Image, "camera/instances/image_raw", self.pub_inst.publish, FRAMES)
+            self.create_subscription(Image, topic, self._image(topic, "32FC1", self.pub_depth.publish), FRAMES)
+            self.create_subscription(Image, "camera/instances/image_raw",
+                                     self._image("camera/instances/image_raw", "32SC1", self.pub_inst.publish), FRAMES)
             self.create_subscription(InstanceLabels, "camera/instances/labels", self.pub_labels.publish, FRAMES)
         else:
             try:
@@ -78,11 +83,27 @@ class VisionNode(Node):
             except ValueError as e:
                 raise ConfigError(f"parameter noise_strength: {e}") from None
             self.pending: "OrderedDict[tuple, dict]" = OrderedDict()
-            for topic, kind, key in (("camera/depth/image_raw", Image, "depth"),
-                                     ("camera/instances/image_raw", Image, "inst"),
-                                     ("camera/instances/labels", InstanceLabels, "labels")):
-                self.create_subscription(kind, topic, lambda msg, key=key: self._part(key, msg, 3), FRAMES)
+            for topic, encoding, key in (("camera/depth/image_raw", "32FC1", "depth"),
+                                         ("camera/instances/image_raw", "32SC1", "inst")):
+                self.create_subscription(Image, topic, self._image(topic, encoding,
+                                                                   lambda m, k=key: self._part(k, m, 3)), FRAMES)
+            self.create_subscription(InstanceLabels, "camera/instances/labels", lambda m: self._part("labels", m, 3),
+                                     FRAMES)
         self.get_logger().info(f"vision up, mode {self.mode}, depth {self.depth}")
+
+    def _image(self, topic: str, encoding: str, then):
+        """A subscription callback passing a well-formed image of the camera's size to ``then``;
+        a malformed one is dropped here with a warning that names it, in every mode (passed on
+        in mode gt, it would fail in each reader; paired, it would hold its frame's parts)."""
+        shape = (self.profile.camera.height_px, self.profile.camera.width)
+
+        def on_image(msg: Image):
+            error = image_error(msg, encoding, shape)
+            if error:
+                self.get_logger().warning(f"{topic}: frame dropped: {error}")
+                return
+            then(msg)
+        return on_image
 
     def _perceive(self, parts: dict):
         msg, pose = parts["rgb"], parts["pose"].pose.orientation
