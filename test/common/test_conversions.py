@@ -6,7 +6,8 @@ import pytest
 
 from prompter_common.camera import (Intrinsics, depth_to_points, optical_rotation, quaternion_to_rotation,
                                     quaternion_to_yaw, rotation_to_quaternion, yaw_to_quaternion)
-from prompter_common.ros.conversions import ImageError, camera_info, from_image, intrinsics_from_camera_info, to_image
+from prompter_common.ros.conversions import (ImageError, camera_info, camera_info_error, from_image,
+                                             intrinsics_from_camera_info, pose_error, to_image, to_pose)
 
 
 @pytest.mark.parametrize("encoding,array", [
@@ -69,3 +70,16 @@ def test_depth_back_projection_lands_on_the_floor():
     np.testing.assert_allclose(pts[..., 2], 0.0, atol=1e-5)
     centre = pts[2:4, 3:5].reshape(-1, 3).mean(axis=0)
     np.testing.assert_allclose(centre[:2], [2.0, 3.0], atol=1e-5)
+
+
+def test_camera_infos_and_poses_that_cannot_be_used_are_named():
+    info = camera_info(Intrinsics.from_hfov(300, 300, 60.0))
+    assert camera_info_error(info) == ""
+    info.k[0] = math.nan
+    assert camera_info_error(info).startswith("focal length fx nan")
+    info.width = 0
+    assert camera_info_error(info) == "image size 0x300"
+    pose = to_pose((1.0, 2.0, 1.5), (0.0, 0.0, 0.0, 1.0))
+    assert pose_error(pose) == ""
+    assert "not a unit quaternion (norm 0)" in pose_error(to_pose((1.0, 2.0, 1.5), (0.0, 0.0, 0.0, 0.0)))
+    assert "not finite" in pose_error(to_pose((math.inf, 2.0, 1.5), (0.0, 0.0, 0.0, 1.0)))

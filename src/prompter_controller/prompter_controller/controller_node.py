@@ -28,7 +28,8 @@ from std_srvs.srv import Trigger
 
 from prompter_common import action_result
 from prompter_common.camera import quaternion_to_rotation, quaternion_to_yaw
-from prompter_common.ros.conversions import from_image, from_pose, intrinsics_from_camera_info, to_image
+from prompter_common.ros.conversions import (camera_info_error, from_image, from_pose, intrinsics_from_camera_info,
+                                             to_image)
 from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, declare,
                                           declare_profile, main_for, switch)
 
@@ -100,6 +101,10 @@ class ControllerNode(Node):
             self.lock.notify_all()
 
     def on_info(self, msg):
+        error = camera_info_error(msg)
+        if error:   # latched: taken, every later frame would be projected with it
+            self.get_logger().warning(f"camera_info dropped: {error}")
+            return
         self.info = msg
 
     def wait_observation(self, stamp: int):

@@ -20,13 +20,16 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 from prompter_interfaces.msg import InstanceLabels, SemanticMap
 from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
+from rclpy.validate_full_topic_name import validate_full_topic_name
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from prompter_common.camera import Intrinsics, quaternion_to_rotation
-from prompter_common.ros.conversions import ImageError, from_image, from_pose, intrinsics_from_camera_info, to_pose
+from prompter_common.ros.conversions import (ImageError, camera_info_error, from_image, from_pose,
+                                             intrinsics_from_camera_info, pose_error, to_pose)
 from prompter_common.ros.node_support import FRAMES, LATCHED, declare, declare_profile, main_for, switch
 
 from .semantic_map import SemanticMap as MapCore
@@ -62,6 +65,7 @@ class SemanticMapNode(Node):
                                 read_only=True)
         self.intrinsics = Intrinsics.from_profile(self.profile)  # until camera_info arrives
         self.pending = {}
+        self.names_ok = set()       # class names checked to make layer topics
         self.last_pose = self.goal = self.path = None
         self.frames = self.dropped = 0
 
@@ -83,6 +87,10 @@ class SemanticMapNode(Node):
         self.get_logger().info(f"semantic map up, {self.resolution} m cells, robot {self.profile.name}")
 
     def on_info(self, msg: CameraInfo):
+        error = camera_info_error(msg)
+        if error:   # latched: taken, it would break every frame after it
+            self.get_logger().warning(f"camera_info dropped: {error}; keeping {self.intrinsics}")
+            return
         self.intrinsics = intrinsics_from_camera_info(msg)
 
     def on_part(self, part: str, msg):
@@ -103,8 +111,11 @@ class SemanticMapNode(Node):
         try:
             depth = from_image(entry["depth"], "32FC1", shape)
             instances = from_image(entry["instances"], "32SC1", shape)
-            labels = {lab.id: lab.class_name for lab in entry["labels"].labels}
+            labels = self.labels(entry["labels"])
             pose = entry["pose"]
+            error = pose_error(pose.pose)
+            if error:    # a NaN would place the map nowhere, for good
+                raise ValueError(f"camera pose: {error}")
             position, q = from_pose(pose.pose)
             self.core.update(depth, instances, labels, position, quaternion_to_rotation(q), intr)
         except (ImageError, ValueError) as e:  # ImageError is a ValueError; the core's checks too
@@ -115,6 +126,23 @@ class SemanticMapNode(Node):
         self.last_pose = pose
         self.frames += 1
         self.publish(pose.header)
+
+    def labels(self, msg: InstanceLabels) -> dict:
+        """id -> class; ValueError for a class name that cannot name its layer's topic (creating
+        that publisher would raise in the callback and end the node)."""
+        for lab in msg.labels:
+            name = lab.class_name
+            if name in self.names_ok:
+                continue
+            if name in ("obstacles", "explored"):     # its evidence would replace the map's own layer
+                raise ValueError(f"label {lab.id}: class name {name!r} is a layer of the map's own")
+            try:
+                validate_full_topic_name(f"/semantic_map/layers/{name}")
+            except InvalidTopicNameException:
+                raise ValueError(f"label {lab.id}: class name {name[:40]!r} is not a ROS name "
+                                 "(letters, digits and _, not a digit first)") from None
+            self.names_ok.add(name)
+        return {lab.id: lab.class_name for lab in msg.labels}
 
     def publish(self, header):
         snap = self.core.snapshot()

@@ -4,6 +4,8 @@ Imports message types only (no rclpy), so cores and tests can use it without a R
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
@@ -90,6 +92,18 @@ def camera_info(intr: Intrinsics, header=None) -> CameraInfo:
     return msg
 
 
+def camera_info_error(msg: CameraInfo) -> str:
+    """Why ``msg`` cannot be projected with, in one line, or '' when it can."""
+    fx, fy, cx, cy = msg.k[0], msg.k[4], msg.k[2], msg.k[5]
+    if not msg.width or not msg.height:
+        return f"image size {msg.width}x{msg.height}"
+    if not (math.isfinite(fx) and math.isfinite(fy) and fx > 0 and fy > 0):
+        return f"focal length fx {fx:g}, fy {fy:g}: not positive and finite"
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        return f"principal point ({cx:g}, {cy:g}) not finite"
+    return ""
+
+
 def intrinsics_from_camera_info(msg: CameraInfo) -> Intrinsics:
     return Intrinsics(msg.width, msg.height, msg.k[0], msg.k[4], msg.k[2], msg.k[5])
 
@@ -112,6 +126,18 @@ def from_pose(pose: Pose):
     """(position (3,), quaternion (x, y, z, w)) of a Pose."""
     p, q = pose.position, pose.orientation
     return np.array([p.x, p.y, p.z]), (q.x, q.y, q.z, q.w)
+
+
+def pose_error(pose: Pose) -> str:
+    """Why ``pose`` is no pose (a value not finite, an orientation not a unit quaternion, as
+    tf2 checks it), in one line, or '' when it is one."""
+    position, q = from_pose(pose)
+    if not (np.isfinite(position).all() and np.isfinite(q).all()):
+        return f"position {tuple(position.tolist())} or orientation {q} not finite"
+    norm = math.sqrt(sum(v * v for v in q))
+    if abs(norm - 1.0) > 0.01:
+        return f"orientation {q} is not a unit quaternion (norm {norm:.3g})"
+    return ""
 
 
 def transform_stamped(transform, stamp) -> TransformStamped:
