@@ -35,6 +35,12 @@ def _episode(episode_id: str, kind: str, task_type: str, seed: int) -> tasks.Epi
     return tasks.make_episode(episode_id, task_type, seed, maker)
 
 
+def _seed(text: str) -> bool:
+    """A seed is ASCII digits, 18 at most: str.isdigit() also takes '²', which int() refuses, and
+    int() refuses more than 4300 digits; either raised past the id check, as a generator bug."""
+    return text.isascii() and text.isdigit() and len(text) <= 18
+
+
 class ProceduralSource:
     FORMS = (f"procedural/<room|house>/<{'|'.join(V.TASK_TYPES)}>/<seed> or "
              f"procedural/<{'|'.join(procedural.ROOM_TYPES + ('House',))}>/<seed>")
@@ -45,13 +51,13 @@ class ProceduralSource:
     def episode(self, episode_id: str) -> tasks.Episode:
         parts = episode_id.split("/")
         if len(parts) == 4 and parts[0] == "procedural" and parts[1] in ("room", "house") \
-                and parts[2] in V.TASK_TYPES and parts[3].isdigit():
+                and parts[2] in V.TASK_TYPES and _seed(parts[3]):
             try:
                 return _episode(episode_id, parts[1], parts[2], int(parts[3]))
             except RuntimeError as e:  # the generator found no solvable scene for this seed
                 raise EpisodeError(str(e)) from None
         if len(parts) == 3 and parts[0] == "procedural" and parts[1] in procedural.ROOM_TYPES + ("House",) \
-                and parts[2].isdigit():
+                and _seed(parts[2]):
             seed = int(parts[2])
             scene = house.generate_house(seed) if parts[1] == "House" else procedural.generate_room(seed, parts[1])
             scene.episode.id = episode_id
