@@ -31,6 +31,7 @@ setup(
             'prompter-feasible = prompter_eval.feasible_count:main',
             'prompter-fault-drill = prompter_eval.fault_drill:main',
             'prompter-tf-picture = prompter_eval.tf_picture:main',
+            'prompter-fuzz = prompter_eval.fuzz:main',
         ],
     },
 )
