@@ -351,8 +351,8 @@ class Fuzz:
         except (TimeoutError, RuntimeError) as e:
             self.alive("follow_instruction after the fuzz")
             self.report.problems.append(f"after the fuzz: follow_instruction: {e}")
-        finally:
-            client.destroy()
+        # (not client.destroy(): rclpy 7.1 frees its handle before the spinning executor lets go
+        # of it, and that thread dies; the node's destruction at the end takes it along)
 
 
 def _said(answer) -> str:
