@@ -4,6 +4,7 @@ import os
 
 import pytest
 
+from prompter_common.ros import domains
 from prompter_eval import benchmark, compare
 from prompter_eval.run_log import RunLog
 
@@ -25,6 +26,7 @@ def _args(tmp_path, *more):
 @pytest.mark.timeout(300)
 def test_benchmark_writes_every_episode_once_and_resumes(tmp_path, capsys):
     assert benchmark.main(_args(tmp_path, "--record")) == 0
+    domains.require_free([int(os.environ["ROS_DOMAIN_ID"])], patience_s=0)   # the run left no node behind
     out = capsys.readouterr().out.strip().splitlines()
     lines = (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()
     records = [json.loads(t) for t in lines]

@@ -1,9 +1,11 @@
 """prompter-fuzz: bad instructions, frames and requests over DDS to a launched graph; no node
 dies, no request goes unanswered, and each fault is named in an answer or the reader's log."""
 import math
+import os
 
 import pytest
 
+from prompter_common.ros import domains
 from prompter_eval import fuzz
 from prompter_eval import fuzz_cases as F
 
@@ -59,3 +61,5 @@ def test_the_fuzz_finds_no_crash(tmp_path):
     mapping = (tmp_path / "semantic_map.log").read_text()
     assert "class name 'Apple Sliced' is not a ROS name" in mapping
     assert "camera_info dropped: focal length fx nan" in mapping
+    # and it leaves the domain as it found it (a leaked action client kept its node's name there)
+    domains.require_free([int(os.environ["ROS_DOMAIN_ID"])], patience_s=0)

@@ -31,13 +31,12 @@ from geometry_msgs.msg import PoseStamped
 from prompter_interfaces.action import FollowInstruction
 from prompter_interfaces.msg import InstanceLabels, SemanticMap
 from prompter_interfaces.srv import ExecuteAction, GetCollocation, ParseInstruction, ResetEpisode
-from rclpy.context import Context
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Trigger
 
 from prompter_common.launch import NODES, Graph, SwitchError, node_parameters, parse_sets
 from prompter_common.profile import load_profile
+from prompter_common.ros.domains import DomainBusy, init_client, require_free
 from prompter_common.ros.node_support import FRAMES, LATCHED, LockedActionClient, QueueOnceExecutor
 from prompter_common.switches import SWITCHES
 
@@ -120,6 +119,7 @@ class Fuzz:
         self.report = Report()
         self.unanswered = ""
         self.pubs = {}
+        self.action_clients = []          # destroyed by run() once its executor has stopped
 
     def alive(self, after: str):
         dead = self.graph.dead()
@@ -329,6 +329,7 @@ class Fuzz:
     def follow_a_step(self):
         """The controller takes one step of the episode loaded, then is cancelled."""
         client = LockedActionClient(self.node, FollowInstruction, "follow_instruction")
+        self.action_clients.append(client)
         steps = []
         try:
             if not client.wait_for_server(timeout_sec=self.timeout):
@@ -351,8 +352,8 @@ class Fuzz:
         except (TimeoutError, RuntimeError) as e:
             self.alive("follow_instruction after the fuzz")
             self.report.problems.append(f"after the fuzz: follow_instruction: {e}")
-        # (not client.destroy(): rclpy 7.1 frees its handle before the spinning executor lets go
-        # of it, and that thread dies; the node's destruction at the end takes it along)
+        # (not client.destroy() here: rclpy 7.1 frees its handle before the spinning executor
+        # lets go of it, and that thread dies; run() destroys it once the executor has stopped)
 
 
 def _said(answer) -> str:
@@ -384,9 +385,9 @@ def run(n: int = 1000, seed: int = 0, sets: Optional[dict] = None, params: Optio
     camera = load_profile(sets.get("profile") or SWITCHES["profile"].default).camera
     texts = F.instructions(n, seed)
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    require_free([domain])               # DomainBusy: another graph would answer for this one
     graph = Graph(parameters, domain_id=domain, log_dir=str(log_dir)).start()
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    ctx = init_client(domain)
     node = rclpy.create_node("prompter_fuzz", context=ctx)
     executor = QueueOnceExecutor(num_threads=2, context=ctx)
     executor.add_node(node)
@@ -403,6 +404,8 @@ def run(n: int = 1000, seed: int = 0, sets: Optional[dict] = None, params: Optio
         fuzz.report.problems.append(str(e))
     finally:
         executor.shutdown()
+        for client in fuzz.action_clients:     # destroy_node leaves action clients, and their
+            client.destroy()                   # handles keep the participant (and its name) alive
         node.destroy_node()
         ctx.try_shutdown()
         graph.stop()
@@ -425,7 +428,11 @@ def main(argv=None) -> int:
     except SwitchError as e:
         ap.error(str(e))
     t0 = time.monotonic()
-    report = run(args.instructions, args.seed, sets, args.params, args.log_dir, args.timeout)
+    try:
+        report = run(args.instructions, args.seed, sets, args.params, args.log_dir, args.timeout)
+    except DomainBusy as e:
+        print(f"prompter-fuzz: {e}; set ROS_DOMAIN_ID", file=sys.stderr)
+        return 2
     print(f"  wall time {time.monotonic() - t0:.0f} s")
     print(report.line())
     return 0 if report.ok else 1

@@ -21,7 +21,7 @@ from prompter_common.ros.node_support import QueueOnceExecutor
 from prompter_sim_bridge import failure_modes, metrics
 
 from .recorder import Recorder
-from .run_episode import Cancelled, call, run_episode
+from .run_episode import Cancelled, call, drop_clients, run_episode
 
 
 def file_name(eid: str) -> str:
@@ -125,6 +125,7 @@ class GraphRunner:
             self.graph = None
         if self.executor is not None:
             self.executor.shutdown()
+            drop_clients(self.node)
             self.node.destroy_node()
             rclpy.try_shutdown(context=self.ctx)
             self.executor = None

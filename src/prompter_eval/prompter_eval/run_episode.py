@@ -58,6 +58,15 @@ def _client(node, kind, name):
     return clients[name]
 
 
+def drop_clients(node):
+    """Destroy the action clients ``call`` kept on ``node``, once its executor has stopped:
+    destroy_node leaves them, and their handles keep the participant (and the node's name in
+    the domain) alive as long as this process runs."""
+    for client in node.__dict__.pop("_prompter_clients", {}).values():
+        if isinstance(client, LockedActionClient):
+            client.destroy()
+
+
 def call(node, kind, name, request, timeout=30.0, cancel=None, watch=None):
     client = _client(node, kind, name)
     if not client.wait_for_service(timeout_sec=timeout):
@@ -173,6 +182,7 @@ def main(argv=None) -> int:
         code = 130
     finally:
         executor.shutdown()
+        drop_clients(node)
         node.destroy_node()
         rclpy.try_shutdown()
         if graph:
