@@ -63,8 +63,9 @@ def run(todo, parameters: dict, args, results, bar, stop) -> Optional[str]:
 
     if args.address:
         ray.init(address=args.address, include_dashboard=False, log_to_driver=False)
-    else:                                        # a Ray instance of this run's own, on this machine
-        ray.init(num_cpus=max(1, args.workers) * args.actor_cpus, include_dashboard=False, log_to_driver=False)
+    else:     # a Ray instance of this run's own ("local": not a cluster `ray start` left running here)
+        ray.init(address="local", num_cpus=max(1, args.workers) * args.actor_cpus, include_dashboard=False,
+                 log_to_driver=False)
     Actor = ray.remote(num_cpus=args.actor_cpus, max_restarts=0, max_task_retries=0)(GraphActor)
     record_topics = args.record_topics if args.record else None
     made = [0]
