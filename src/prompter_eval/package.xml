@@ -16,6 +16,9 @@
   <exec_depend>prompter_llm</exec_depend>
   <exec_depend>prompter_perception</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-hypothesis</exec_depend>  <!-- prompter-fuzz draws instructions with it -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -12,7 +12,7 @@ KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "pydantic": "python3-p
         "cv2": "python3-opencv", "scipy": "python3-scipy", "skfmm": "python3-scikit-fmm",
         "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm", "mcap": "python3-mcap",
         "torch": "python3-torch", "transformers": "python3-transformers", "safetensors": "python3-safetensors",
-        "pybullet": "python3-pybullet"}
+        "pybullet": "python3-pybullet", "hypothesis": "python3-hypothesis"}
 # imported only by an opt-in mode and installed from requirements.lock: Ray for `--engine ray`
 # (a cluster's hosts get it with the project's pins, not from rosdep)
 OPTIONAL = {"ray"}
