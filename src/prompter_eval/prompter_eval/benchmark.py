@@ -1,8 +1,9 @@
 """``prompter-benchmark``: episodes through the real node graph, the paper's metrics at the end.
 
 Each worker owns one graph (the six nodes as processes) in its own ROS domain, checked free
-first, and a client node in the same domain; episodes are handed out in the set's listed order.  Every finished
-episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a
+first, and a client node in the same domain (``graph_runner``: a thread here, or a Ray actor
+with ``--engine ray``, ``ray_engine``); episodes are handed out in the set's listed order.  Every
+finished episode is appended to ``OUT/episodes.jsonl`` at once (``run_log``; ``--resume`` skips those), a
 node that died marks its episode as an error with the reason and its graph is restarted, and the run
 ends with ``OUT/summary.json``, ``OUT/report.md`` and the line
 ``SR a.aa GC b.bb PLWSR c.cc PLWGC d.dd (N episodes)``.  Each episode's final map picture is
