@@ -126,3 +126,29 @@ def test_scene_round_trips_through_json():
     s = kitchen()
     text = s.to_json()
     assert Scene.from_json(text).to_json() == text
+
+
+def test_an_unrendered_walk_shows_what_a_rendered_one_would_when_looked_at(world, monkeypatch):
+    """The expert walks without rendering (render=False, place); the view it then reads is the
+    one a rendered walk would show, and only that look is rendered."""
+    path = ["RotateLeft", "MoveAhead", "LookDown", "RotateRight"]
+    start = (world.x, world.y, world.yaw, world.horizon)
+    for a in path:
+        assert world.step(a).success
+    rendered = world.obs
+    world.teleport(*start)
+    calls = []
+    original = world._render
+    monkeypatch.setattr(world, "_render", lambda: calls.append(1) or original())
+    for a in path:
+        result = world.step(a, render=False)
+        assert result.success and result.observation is None
+    assert world.place(*start) and world.place(rendered.agent_pose[0], rendered.agent_pose[1],
+                                               rendered.agent_pose[2], rendered.horizon_deg)
+    assert calls == []
+    lazy = world.obs
+    assert len(calls) == 1
+    assert np.array_equal(lazy.instances, rendered.instances) and np.array_equal(lazy.depth, rendered.depth)
+    assert lazy.steps == rendered.steps + len(path)
+    world.obs
+    assert len(calls) == 1          # read twice, rendered once

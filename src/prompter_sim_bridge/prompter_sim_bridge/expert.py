@@ -183,7 +183,7 @@ class Expert:
     def _act(self, action: str, sid: str = "") -> None:
         w = self.world
         mask = w.mask_of(sid) if sid else None
-        result = w.step(action, mask)
+        result = w.step(action, mask, render=False)     # the next look renders (mask_of, a probe)
         if not result.success:
             raise ExpertError(f"step {w.steps}: {action} {sid} failed: {result.message}")
         self.plan.steps.append(PlanStep(action, sid))
@@ -256,7 +256,7 @@ class Expert:
                 found = float(h)
                 break
         finally:
-            w.teleport(*saved)
+            w.place(*saved)
         return found
 
     def _door_hits_robot(self, sid: str, action: str) -> bool:

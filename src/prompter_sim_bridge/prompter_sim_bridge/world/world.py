@@ -80,7 +80,21 @@ class World:
         self.client = p.connect(p.DIRECT)
         self.scene: Optional[Scene] = None          # the live state (ground truth)
         self.built: Optional[builder.Built] = None
-        self.obs: Optional[Observation] = None
+        self._obs: Optional[Observation] = None
+        self._stale = False                         # moved without rendering: obs renders when read
+
+    @property
+    def obs(self) -> Optional[Observation]:
+        """The view from the current pose: rendered when first read after an unrendered move
+        (``step(..., render=False)``, :meth:`place`), so an expert that only walks renders where
+        it looks."""
+        if self._stale:
+            self._obs, self._stale = self._render(), False
+        return self._obs
+
+    @obs.setter
+    def obs(self, value: Optional[Observation]):
+        self._obs, self._stale = value, False
 
     # -- episode ----------------------------------------------------------------------------
     def reset(self, scene: Scene) -> Observation:
@@ -106,13 +120,15 @@ class World:
         self.obs = self._render()
         return self.obs
 
-    def step(self, action: str, mask: Optional[np.ndarray] = None) -> StepResult:
+    def step(self, action: str, mask: Optional[np.ndarray] = None, render: bool = True) -> StepResult:
+        """One action. ``render=False`` (the expert's walks) leaves the frame to be rendered
+        when ``obs`` is next read; the result then carries no observation."""
         try:
-            return self._step(action, mask)
+            return self._step(action, mask, render)
         except Exception as e:      # a bug must not take the node down; say what happened
             return StepResult(R.INVALID, f"internal error in {action!r}: {type(e).__name__}: {e}", self.obs, self.done)
 
-    def _step(self, action, mask) -> StepResult:
+    def _step(self, action, mask, render=True) -> StepResult:
         if self.scene is None:
             return StepResult(R.INVALID, "no episode loaded: call reset(scene) first", None, False)
         if self.done:
@@ -131,12 +147,15 @@ class World:
             code, msg = getattr(self, "_" + action)()
         self.steps += 1
         if code is R.OK:
-            self.obs = self._render()
+            if render:
+                self.obs = self._render()
+            else:
+                self._stale = True
         else:
             self.failures += 1
             self.obs = replace(self.obs, steps=self.steps, failed_actions=self.failures)
         self.done = self.steps >= self.max_steps or self.failures >= self.max_failures
-        return StepResult(code, msg, self.obs, self.done)
+        return StepResult(code, msg, self.obs if render else None, self.done)
 
     def _check_mask(self, mask) -> Optional[str]:
         shape = (self.profile.camera.height_px, self.profile.camera.width)
@@ -186,14 +205,18 @@ class World:
                  horizon_deg: Optional[float] = None) -> Optional[Observation]:
         """Put the robot at a pose (ALFRED's TeleportFull, test set-ups); not an agent action, not
         counted.  Returns None, leaving the robot where it was, if the pose collides."""
+        return self.obs if self.place(x, y, yaw, horizon_deg) else None
+
+    def place(self, x: float, y: float, yaw: Optional[float] = None, horizon_deg: Optional[float] = None) -> bool:
+        """:meth:`teleport` without rendering (``obs`` renders when read); False if the pose collides."""
         if self.collision_at(x, y):
             self._place_robot(self.x, self.y)
-            return None
+            return False
         self.x, self.y = float(x), float(y)
         self.yaw = self.yaw if yaw is None else _wrap(yaw)
         self.horizon = self.horizon if horizon_deg is None else float(horizon_deg)
-        self.obs = self._render()
-        return self.obs
+        self._stale = True
+        return True
 
     # -- geometry queries (also used by rules) ------------------------------------------------
     def _place_robot(self, x, y):
