@@ -146,3 +146,19 @@ def test_the_perceiver_refuses_what_is_not_an_rgb_frame_of_its_camera():
         perceiver(np.zeros((120, 160, 3), np.uint8), level)
     depth, inst, labels = perceiver(np.zeros((300, 300, 3), np.uint8), level)
     assert depth.shape == inst.shape == (300, 300) and depth.dtype == np.float32
+
+
+def test_folding_the_batch_norms_keeps_the_networks_output():
+    """The Perceiver runs the network with each BatchNorm folded into its convolution: the
+    shipped weights' outputs must stay what they were, to float rounding."""
+    net, _info = M.load(M.default_weights())
+    folded = M.fold_batch_norms(net)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in folded.modules())
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in net.modules())       # a copy: the original kept
+    rng = np.random.default_rng(0)
+    rgb = torch.from_numpy(rng.integers(0, 256, (2, 3, 64, 96)).astype(np.float32))
+    prior = torch.from_numpy(rng.random((2, 64, 96)).astype(np.float32))
+    with torch.no_grad():
+        a, b = net(rgb, prior), folded(rgb, prior)
+    for key in a:
+        assert torch.allclose(a[key], b[key], atol=1e-3, rtol=1e-4), key

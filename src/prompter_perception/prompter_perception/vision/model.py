@@ -165,6 +165,19 @@ def regions(cls: np.ndarray, own: np.ndarray, boundary: np.ndarray, min_area: in
     return inst, labels
 
 
+def fold_batch_norms(net: nn.Module) -> nn.Module:
+    """A copy of an eval-mode ``net`` with each (Conv2d, BatchNorm2d, ...) block's BatchNorm
+    folded into the convolution's weights and bias."""
+    import copy
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+    net = copy.deepcopy(net).eval()
+    for block in net.modules():
+        if isinstance(block, nn.Sequential) and len(block) >= 2 and isinstance(block[0], nn.Conv2d) \
+                and isinstance(block[1], nn.BatchNorm2d):
+            block[0], block[1] = fuse_conv_bn_eval(block[0], block[1]), nn.Identity()
+    return net
+
+
 class Perceiver:
     """The network in inference: an RGB frame and the camera's rotation (map <- optical) in;
     depth, instance ids and labels out, at the frame's own resolution. ``profile`` gives the
@@ -179,9 +192,10 @@ class Perceiver:
         self.class_weight = np.where(SMALL, float(small_boost), 1.0).astype(np.float32)
         self.log_weight = torch.from_numpy(np.log(self.class_weight))
         self.height, self.intrinsics = profile.camera.height, Intrinsics.from_profile(profile)
-        # channels-last lets oneDNN pick its faster convolution kernels on this CPU: the same
-        # output in less time (docs/results/perception.md, "Speed")
-        self.net = self.net.to(memory_format=torch.channels_last)
+        # each BatchNorm folded into the convolution before it (inference only: the statistics
+        # are fixed), and channels-last, which lets oneDNN pick its faster kernels on this CPU:
+        # the same output to float rounding in less time (docs/results/perception.md, "Speed")
+        self.net = fold_batch_norms(self.net).to(memory_format=torch.channels_last)
 
     @torch.no_grad()
     def __call__(self, rgb: np.ndarray, rotation: np.ndarray):
