@@ -32,6 +32,8 @@ setup(
             'prompter-fault-drill = prompter_eval.fault_drill:main',
             'prompter-tf-picture = prompter_eval.tf_picture:main',
             'prompter-fuzz = prompter_eval.fuzz:main',
+            'prompter-graph-profile = prompter_eval.graph_profile:main',
+            'prompter-load-test = prompter_eval.load_test:main',
         ],
     },
 )

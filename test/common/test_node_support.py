@@ -122,3 +122,49 @@ def test_a_node_stuck_past_its_stop_ends_by_the_deadline_and_says_where():
         assert "stubborn_load" in out          # the stack says where it was stuck
     finally:
         proc.kill()
+
+
+def test_a_graph_node_s_topics_add_no_qos_event_handlers_unless_asked(ros_context):
+    """Every QoS-event handler is one more entity the executor visits on each spin; GraphNode's
+    publishers and subscriptions come without rclpy's two default ones."""
+    from rclpy.event_handler import PublisherEventCallbacks
+    from rclpy.node import Node
+    from prompter_common.ros.node_support import GraphNode
+    plain, ours = Node("plain", context=ros_context), GraphNode("ours", context=ros_context)
+    before = {node: len(list(node.waitables)) for node in (plain, ours)}
+    for node in (plain, ours):
+        node.create_publisher(String, "events", 10)
+        node.create_subscription(String, "events", lambda m: None, 10)
+    assert len(list(plain.waitables)) == before[plain] + 4 and len(list(ours.waitables)) == before[ours] == 0
+    mismatches = []
+    ours.create_publisher(String, "events2", 10,
+                          event_callbacks=PublisherEventCallbacks(incompatible_qos=mismatches.append))
+    assert len(list(ours.waitables)) == 2       # a caller's own callbacks get rclpy's defaults beside them
+    plain.destroy_node()
+    ours.destroy_node()
+
+
+def test_the_inline_executor_runs_callbacks_in_the_spinning_thread_and_the_profile_counts_them(ros_context):
+    from rclpy.node import Node
+    from prompter_common.ros.node_support import GraphNode, InlineExecutor
+    from prompter_common.ros.profiling import Profile
+    node, source = GraphNode("inline", context=ros_context), Node("source", context=ros_context)
+    threads, profile = [], Profile()
+    node.create_subscription(String, "inline", lambda m: threads.append(threading.get_ident()), 20)
+    profile.instrument(node)
+    pub = source.create_publisher(String, "inline", 20)
+    executor = InlineExecutor(context=ros_context)
+    executor.add_node(node)
+    deadline = time.monotonic() + 10
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    for k in range(12):
+        pub.publish(String(data="x" * 1000))
+    while len(threads) < 12 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert threads == [threading.get_ident()] * 12
+    row = profile.rows["sub /inline"]
+    assert row["n"] == 12 and len(row["waits_ms"]) == 12 and all(w >= 0 for w in row["waits_ms"])
+    assert 0 < row["cpu_s"] <= row["wall_s"] + 1e-3
+    node.destroy_node()
+    source.destroy_node()

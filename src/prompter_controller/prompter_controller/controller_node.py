@@ -21,7 +21,6 @@ from prompter_interfaces.msg import ControllerStatus, InstanceLabels, SemanticMa
 from prompter_interfaces.srv import ExecuteAction, GetCollocation, ParseInstruction
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -30,8 +29,9 @@ from prompter_common import action_result
 from prompter_common.camera import quaternion_to_rotation, quaternion_to_yaw
 from prompter_common.ros.conversions import (camera_info_error, from_image, from_pose, intrinsics_from_camera_info,
                                              to_image)
-from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, ServiceTimeout, call, declare,
+from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, GraphNode, ServiceTimeout, call, declare,
                                           declare_profile, main_for, switch)
+from prompter_common.ros.profiling import section
 
 from .episode_loop import CANCELLED, refusal, run_policy
 from .policy import Decision, Frame, MapView, Policy
@@ -42,7 +42,7 @@ def stamp_key(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class ControllerNode(Node):
+class ControllerNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("controller", **node_kwargs)
         self.profile = declare_profile(self)
@@ -228,8 +228,19 @@ class ControllerNode(Node):
         stamp = None
 
         def observe():
-            parts, map_msg = self.observation(stamp)
-            return self.frame(parts), self.map_view(map_msg)
+            with section("wait for frame + map"):
+                parts, map_msg = self.observation(stamp)
+            with section("frame from messages"):
+                frame = self.frame(parts)
+            with section("map from message"):
+                return frame, self.map_view(map_msg)
+
+        decide = policy.decide
+
+        def timed_decide(frame, view):
+            with section("policy decide"):
+                return decide(frame, view)
+        policy.decide = timed_decide
 
         def act(decision):
             nonlocal stamp

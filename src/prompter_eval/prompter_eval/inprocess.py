@@ -76,6 +76,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     t0 = time.perf_counter()
     obs = world.reset(scene)
     cannot = infeasible(world)                 # of the scene as it starts, as the sim node says it
+    t_follow = time.perf_counter()             # the graph's follow_s, too, starts after the reset
     ep = world.scene.episode
     truth = expand(Task(ep.task_type, ep.object, ep.parent, ep.mrecep, ep.toggle, ep.sliced))
     parsed, refused = truth, ""
@@ -114,7 +115,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
               "failed_actions": world.obs.failed_actions, "collisions": world.collisions,
               "enclosed_classes": enclosed_classes(world.scene), "task_type": ep.task_type, "reason": reason,
               "plan_correct": plan_matches(_fields(parsed), _fields(truth)), "infeasible": cannot,
-              "wall_s": time.perf_counter() - t0}
+              "wall_s": time.perf_counter() - t0, "follow_s": time.perf_counter() - t_follow}
     if own:
         world.close()
     return record
@@ -208,8 +209,8 @@ def main(argv=None) -> int:
             print(f"episode {eid}: success {int(rec['success'])} steps {rec['steps']} ({rec['reason']})", flush=True)
     finally:
         world.close()
-    wall = sum(r["wall_s"] for r in records)
-    steps_per_s = sum(r['steps'] for r in records) / wall if wall else 0.0
+    follow = sum(r.get("follow_s", r["wall_s"]) for r in records)    # resets apart, as the benchmark's
+    steps_per_s = sum(r['steps'] for r in records) / follow if follow else 0.0
     if a.out:
         config = {"scenes": EA.scenes(a), "split": EA.split(a),
                   "sets": sets, "params": None, "episodes": len(ids), "runner": "prompter-inprocess"}

@@ -12,9 +12,8 @@ import sys
 import threading
 
 from prompter_interfaces.srv import GetCollocation
-from rclpy.node import Node
 
-from prompter_common.ros.node_support import ConfigError, choice, declare, main_for
+from prompter_common.ros.node_support import ConfigError, GraphNode, choice, declare, main_for
 
 from .collocation import NORMALISATIONS, Collocation, Settings
 from .scorer import ModelError
@@ -42,7 +41,7 @@ def request_error(targets, landmarks) -> str:
     return ""
 
 
-class CollocationNode(Node):
+class CollocationNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("collocation", **node_kwargs)
         model = declare(self, "model", "", "Causal LM: a .gguf file or a model directory; empty: the "
@@ -85,4 +84,4 @@ class CollocationNode(Node):
 
 
 def main(args=None):
-    sys.exit(main_for(CollocationNode, args))
+    sys.exit(main_for(CollocationNode, args, inline=True))   # no callback waits on another node

@@ -19,9 +19,7 @@ import sys
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 from prompter_interfaces.msg import InstanceLabels, SemanticMap
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import InvalidTopicNameException
-from rclpy.node import Node
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -30,7 +28,7 @@ from std_srvs.srv import Trigger
 from prompter_common.camera import Intrinsics, quaternion_to_rotation
 from prompter_common.ros.conversions import (ImageError, camera_info_error, from_image, from_pose,
                                              intrinsics_from_camera_info, pose_error, to_pose)
-from prompter_common.ros.node_support import FRAMES, LATCHED, declare, declare_profile, main_for, switch
+from prompter_common.ros.node_support import FRAMES, LATCHED, GraphNode, declare, declare_profile, main_for, switch
 
 from .semantic_map import SemanticMap as MapCore
 
@@ -38,7 +36,7 @@ PARTS = ("depth", "instances", "labels", "pose")
 PENDING_MAX = 10  # frames waiting for a missing part; older ones are dropped
 
 
-class SemanticMapNode(Node):
+class SemanticMapNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("semantic_map", **node_kwargs)
         self.profile = declare_profile(self)
@@ -162,13 +160,10 @@ class SemanticMapNode(Node):
         self.pub_map.publish(SemanticMap(header=head, layer_names=names, layers=grids))
         for name, grid in zip(names, grids):
             pub = self.pub_layers.get(name)
-            if pub is None:  # one topic per class, created when the class is first seen
-                # without rclpy's QoS-event handlers: the executor walks every handler of every
-                # publisher on each message it takes, and 40 class layers made that a quarter of
-                # this node's time (docs/results/perception.md, "Speed")
+            if pub is None:  # one topic per class, created when the class is first seen (GraphNode:
+                # without QoS-event handlers, which made 40 class layers a quarter of this node's time)
                 pub = self.pub_layers[name] = self.create_publisher(
-                    OccupancyGrid, f"semantic_map/layers/{name}", LATCHED,
-                    event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+                    OccupancyGrid, f"semantic_map/layers/{name}", LATCHED)
             if pub.get_subscription_count() > 0:   # a layer nobody views is not serialised
                 pub.publish(grid)
 
@@ -201,4 +196,4 @@ class SemanticMapNode(Node):
 
 
 def main(args=None):
-    sys.exit(main_for(SemanticMapNode, args))
+    sys.exit(main_for(SemanticMapNode, args, inline=True))   # no callback waits on another node

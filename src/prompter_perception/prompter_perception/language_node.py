@@ -11,9 +11,8 @@ import sys
 from prompter_interfaces.msg import Subtask, TaskPlan
 from prompter_interfaces.srv import EvaluateEpisode, ParseInstruction
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.node import Node
 
-from prompter_common.ros.node_support import ConfigError, ServiceTimeout, call, declare, main_for, switch
+from prompter_common.ros.node_support import ConfigError, GraphNode, ServiceTimeout, call, declare, main_for, switch
 
 from prompter_common.task_templates import Task, TemplateError, expand
 
@@ -27,7 +26,7 @@ def plan_message(task: Task, confidence: float = 1.0, error: str = "") -> TaskPl
     return msg
 
 
-class LanguageNode(Node):
+class LanguageNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("language", **node_kwargs)
         self.mode = switch(self, "language")

@@ -20,12 +20,11 @@ from collections import OrderedDict
 
 from geometry_msgs.msg import PoseStamped
 from prompter_interfaces.msg import InstanceLabel, InstanceLabels
-from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from prompter_common.camera import quaternion_to_rotation
 from prompter_common.ros.conversions import ImageError, from_image, image_error, to_image
-from prompter_common.ros.node_support import FRAMES, ConfigError, declare, declare_profile, main_for, switch
+from prompter_common.ros.node_support import FRAMES, ConfigError, GraphNode, declare, declare_profile, main_for, switch
 
 from . import depth as D
 from .noisy import NoiseModel
@@ -33,7 +32,7 @@ from .noisy import NoiseModel
 PENDING = 8          # frames waiting for their other parts; older ones are dropped
 
 
-class VisionNode(Node):
+class VisionNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("vision", **node_kwargs)
         self.mode = switch(self, "vision")
@@ -150,4 +149,4 @@ class VisionNode(Node):
 
 
 def main(args=None):
-    sys.exit(main_for(VisionNode, args))
+    sys.exit(main_for(VisionNode, args, inline=True))   # no callback waits on another node

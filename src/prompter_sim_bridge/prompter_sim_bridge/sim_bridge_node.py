@@ -18,7 +18,6 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from prompter_interfaces.msg import InstanceLabel, InstanceLabels, SimStatus, TaskPlan
 from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, ResetEpisode
-from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -29,15 +28,16 @@ from prompter_common.action_result import ActionResult
 from prompter_common.camera import yaw_to_quaternion
 from prompter_common.ros.conversions import (ImageError, camera_info, from_image, odometry_msg, pose_stamped,
                                              to_image, transform_stamped)
-from prompter_common.ros.node_support import (FRAMES, LATCHED, TF, TF_STATIC, ConfigError, choice, declare,
-                                              declare_profile, main_for, switch)
+from prompter_common.ros.node_support import (FRAMES, LATCHED, TF, TF_STATIC, ConfigError, GraphNode, choice,
+                                              declare, declare_profile, main_for, switch)
+from prompter_common.ros.profiling import section
 
 from . import episodes, feasible, goals
 from .world.depth_sensor import DepthSensor
 from .world.world import ACTIONS, World
 
 
-class SimBridgeNode(Node):
+class SimBridgeNode(GraphNode):
     def __init__(self, **node_kwargs):
         super().__init__("sim_bridge", **node_kwargs)
         self.profile = declare_profile(self)
@@ -172,13 +172,15 @@ class SimBridgeNode(Node):
                 response.result, response.success = int(ActionResult.INVALID), False
                 response.message = f"unknown action {request.action!r}; known: {', '.join(ACTIONS)}"
                 return response
-            result = self.world.step(request.action, mask)
+            with section("world step + render"):
+                result = self.world.step(request.action, mask)
             obs = result.observation
             response.result, response.success = int(result.code), result.success
             response.message, response.done = result.message, result.done
             if obs is not None:
                 response.steps, response.failed_actions = obs.steps, obs.failed_actions
-                response.stamp = self.publish(obs)
+                with section("publish observation"):
+                    response.stamp = self.publish(obs)
             self.status(request.action, result.code, result.message, obs, result.done)
         return response
 
@@ -222,4 +224,4 @@ class SimBridgeNode(Node):
 
 
 def main(args=None):
-    sys.exit(main_for(SimBridgeNode, args))
+    sys.exit(main_for(SimBridgeNode, args, inline=True))   # no callback waits on another node

@@ -18,13 +18,15 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.action import ActionClient
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import (ConditionReachedException, ExternalShutdownException, MultiThreadedExecutor,
-                             ShutdownException, TimeoutException)
+                             ShutdownException, SingleThreadedExecutor, TimeoutException)
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..profile import ProfileError, RobotProfile, load_profile
 from ..switches import SWITCHES
+from . import profiling
 from .parameter_guard import guard_parameter_services
 
 # Latched: late joiners (RViz, a restarted controller) get the last map / plan at once.
@@ -39,6 +41,24 @@ FRAMES = QoSProfile(depth=5, history=HistoryPolicy.KEEP_LAST,
 TF = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                 reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 TF_STATIC = LATCHED
+
+
+class GraphNode(Node):
+    """rclpy's Node with one default changed: publishers and subscriptions come without rclpy's
+    two default QoS-event handlers (incompatible QoS, incompatible type), unless the caller
+    passes its own. The executor visits every handler of every entity on each spin, and each
+    spin takes one message: the sim alone had 40 handlers for its 20 publishers
+    (docs/results/graph.md, "Where the time goes"). A QoS or type mismatch still shows in
+    ``ros2 topic info --verbose`` and ``ros2 doctor --report``."""
+
+    def create_publisher(self, *args, event_callbacks=None, **kwargs):
+        return super().create_publisher(
+            *args, event_callbacks=event_callbacks or PublisherEventCallbacks(use_default_callbacks=False), **kwargs)
+
+    def create_subscription(self, *args, event_callbacks=None, **kwargs):
+        return super().create_subscription(
+            *args, event_callbacks=event_callbacks or SubscriptionEventCallbacks(use_default_callbacks=False),
+            **kwargs)
 
 
 class ConfigError(RuntimeError):
@@ -104,11 +124,12 @@ def call(client, request, timeout_s: float):
     if not client.wait_for_service(timeout_sec=timeout_s):
         raise ServiceTimeout(f"service {client.srv_name} not available after {timeout_s:.1f} s")
     done = threading.Event()
-    future = client.call_async(request)
-    future.add_done_callback(lambda _f: done.set())
-    if not done.wait(timeout_s):
-        client.remove_pending_request(future)
-        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout_s:.1f} s")
+    with profiling.section(f"call {client.srv_name}"):
+        future = client.call_async(request)
+        future.add_done_callback(lambda _f: done.set())
+        if not done.wait(timeout_s):
+            client.remove_pending_request(future)
+            raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout_s:.1f} s")
     return future.result()
 
 
@@ -150,14 +171,16 @@ class QueueOnceExecutor(MultiThreadedExecutor):
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         try:
-            task, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+            with profiling.section("executor: wait for a ready callback"):
+                task, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
         except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
             return
         with self._queued_lock:
             queued = task in self._queued
             self._queued.add(task)
         if queued:
-            time.sleep(0.001)
+            with profiling.section("executor: task still queued, slept 1 ms"):
+                time.sleep(0.001)
             return
         self._executor.submit(self._run, task)
         self._futures.append(task)
@@ -165,6 +188,26 @@ class QueueOnceExecutor(MultiThreadedExecutor):
             if future.done():
                 self._futures.remove(future)
                 future.result()  # raise any exceptions
+
+
+class InlineExecutor(SingleThreadedExecutor):
+    """rclpy's single-threaded executor: each callback runs in the spin loop's thread. For a node
+    whose callbacks share rclpy's default (mutually exclusive) group and never wait on another
+    node, which is every node but the controller and the language node, a thread pool runs the
+    same callbacks one at a time and adds a hand-off and a GIL round trip to each message."""
+
+    def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
+        try:
+            with profiling.section("executor: wait for a ready callback"):
+                handler, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+        except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+            return
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
+
+    def wait_idle(self, timeout_sec: float) -> bool:
+        return True     # nothing runs once spin_once has returned
 
 
 class LockedActionClient(ActionClient):
@@ -222,9 +265,10 @@ def _arm_deadline_on_stop_signal():
     threading.Thread(target=watch, name="stop-deadline", daemon=True).start()
 
 
-def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoReturn:
+def main_for(factory: Callable[[], Node], args=None, threads: int = 2, inline: bool = False) -> NoReturn:
     """Run one node until SIGINT / SIGTERM or shutdown, then exit the process: code 0, or 2 on
-    a configuration error.
+    a configuration error. ``inline``: spin in an :class:`InlineExecutor` (a node none of whose
+    callbacks waits on another node), else in a :class:`QueueOnceExecutor` of ``threads``.
 
     The node handles the signals itself and spins with a short timeout instead of leaving them
     to rclpy: with rclpy's handlers, 2 of 72 node stops (two graphs at a time) left the executor
@@ -251,7 +295,8 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoRetu
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = factory()
         guard_parameter_services(node)   # bad set_parameters requests would end the node
-        executor = QueueOnceExecutor(num_threads=threads)
+        profiling.instrument(node)       # with PROMPTER_PROFILE_DIR set only
+        executor = InlineExecutor() if inline else QueueOnceExecutor(num_threads=threads)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=POLL_S)
@@ -268,6 +313,7 @@ def main_for(factory: Callable[[], Node], args=None, threads: int = 2) -> NoRetu
             # the grace; past it, it is cut off with the process
             executor.wait_idle(GRACE_S)
         if node is not None:
+            profiling.dump(node.get_name())
             node.destroy_node()
         rclpy.try_shutdown()
     # The node is shut down. The interpreter's finalization that would follow only frees
