@@ -3,7 +3,7 @@ node's memory grows without bound.
 
 Runs ``prompter-benchmark`` (procedural houses by default, ``--workers 2``) and samples the
 resident memory (VmRSS) of every node process of every graph every ``--every`` seconds into
-``OUT/memory.csv``. After ``--minutes`` it interrupts the benchmark (SIGINT: the records so far
+``OUT/memory.csv`` (the benchmark's own run folder is ``OUT/run``). After ``--minutes`` it interrupts the benchmark (SIGINT: the records so far
 stay, ``--resume`` would go on) and prints, per node, the median RSS over the first and the last
 five minutes (``--window``) and the growth between them. A node whose last-window median exceeds
 its first by more than ``--limit-mb`` (default 50 MB) is named and the command exits 1. Nodes
@@ -63,14 +63,16 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, default=5.0, help="minutes compared at the start and the end")
     ap.add_argument("--limit-mb", type=float, default=50.0, help="growth of a node's median RSS that fails")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", required=True, help="the benchmark's run folder; memory.csv goes beside it")
+    ap.add_argument("--out", required=True, help="a new folder: memory.csv, and the benchmark's run in run/")
     ap.add_argument("benchmark_args", nargs="*", help="more prompter-benchmark arguments (after --)")
     a = ap.parse_args(argv)
     if a.minutes <= 2 * a.window:
         ap.error(f"--minutes {a.minutes:g} leaves no room between two {a.window:g}-minute windows")
     out = Path(a.out)
+    if out.exists() and any(out.iterdir()):
+        ap.error(f"--out {out} is not empty: choose a new folder")
     args = ["prompter-benchmark", "--scenes", "procedural", "--split", "houses", "--episodes", "10000",
-            "--workers", str(a.workers), "--out", str(out)] + a.benchmark_args
+            "--workers", str(a.workers), "--out", str(out / "run")] + a.benchmark_args
     bench = subprocess.Popen(args, stdout=subprocess.DEVNULL)
     samples, t0 = [], time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
@@ -100,7 +102,8 @@ def main(argv=None) -> int:
     if not samples:
         print("prompter-load-test: no node process was seen", file=sys.stderr)
         return 1
-    episodes = sum(1 for _ in open(out / "episodes.jsonl")) if (out / "episodes.jsonl").is_file() else 0
+    records = out / "run" / "episodes.jsonl"
+    episodes = sum(1 for _ in open(records)) if records.is_file() else 0
     print(f"load: {a.minutes:g} min, {a.workers} graphs, {episodes} episodes; median RSS per node, "
           f"first and last {a.window:g} min:")
     grown = []
