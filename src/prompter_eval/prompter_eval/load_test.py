@@ -4,10 +4,12 @@ node's memory grows without bound.
 Runs ``prompter-benchmark`` (procedural houses by default, ``--workers 2``) and samples the
 resident memory (VmRSS) of every node process of every graph every ``--every`` seconds into
 ``OUT/memory.csv`` (the benchmark's own run folder is ``OUT/run``). After ``--minutes`` it interrupts the benchmark (SIGINT: the records so far
-stay, ``--resume`` would go on) and prints, per node, the median RSS over the first and the last
-five minutes (``--window``) and the growth between them. A node whose last-window median exceeds
-its first by more than ``--limit-mb`` (default 50 MB) is named and the command exits 1. Nodes
-restarted with their graph count from their new start.
+stay, ``--resume`` would go on) and prints, per node, the median RSS over the first, the second
+and the last five minutes (``--window``). The first window is warm-up: a node loads its model on
+first use (the collocation service loads its language model for the first target its cache
+lacks) and then holds it, a step, not growth. A node whose last-window median exceeds its
+second-window median by more than ``--limit-mb`` (default 50 MB) grows without bound and is
+named, and the command exits 1. Nodes restarted with their graph count from their new start.
 
     prompter-load-test --minutes 30 --out runs/load30
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import signal
 import statistics
@@ -39,20 +42,23 @@ def rss_mb(pid: int) -> float:
     return 0.0
 
 
-def growth(samples: List[Tuple[float, str, str, int, float]], window_s: float) -> Dict[str, Tuple[float, float]]:
-    """``(t, node, domain, pid, rss)`` samples -> node -> (median RSS of the first window, of the last
-    window), over the graphs' processes alike; each process's first window is its own start."""
+def growth(samples: List[Tuple[float, str, str, int, float]],
+           window_s: float) -> Dict[str, Tuple[float, float, float]]:
+    """``(t, node, domain, pid, rss)`` samples -> node -> median RSS of the first window, the second
+    and the last, over the graphs' processes alike; each process's windows count from its own
+    start, and its last window only once its second is over."""
     by_proc = defaultdict(list)
     for t, node, _domain, pid, rss in samples:
         by_proc[(node, pid)].append((t, rss))
-    first, last = defaultdict(list), defaultdict(list)
+    first, second, last = defaultdict(list), defaultdict(list), defaultdict(list)
     end = max(t for t, *_ in samples)
     for (node, _pid), points in by_proc.items():
         start = points[0][0]
         first[node] += [r for t, r in points if t - start <= window_s]
-        last[node] += [r for t, r in points if end - t <= window_s and t - start > window_s]
-    return {node: (statistics.median(first[node]), statistics.median(last[node]) if last[node] else float("nan"))
-            for node in first}
+        second[node] += [r for t, r in points if window_s < t - start <= 2 * window_s]
+        last[node] += [r for t, r in points if end - t <= window_s and t - start > 2 * window_s]
+    median = lambda values: statistics.median(values) if values else float("nan")   # noqa: E731
+    return {node: (median(first[node]), median(second[node]), median(last[node])) for node in first}
 
 
 def main(argv=None) -> int:
@@ -66,8 +72,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="a new folder: memory.csv, and the benchmark's run in run/")
     ap.add_argument("benchmark_args", nargs="*", help="more prompter-benchmark arguments (after --)")
     a = ap.parse_args(argv)
-    if a.minutes <= 2 * a.window:
-        ap.error(f"--minutes {a.minutes:g} leaves no room between two {a.window:g}-minute windows")
+    if a.minutes < 3 * a.window:
+        ap.error(f"--minutes {a.minutes:g} is less than three {a.window:g}-minute windows")
     out = Path(a.out)
     if out.exists() and any(out.iterdir()):
         ap.error(f"--out {out} is not empty: choose a new folder")
@@ -104,17 +110,22 @@ def main(argv=None) -> int:
         return 1
     records = out / "run" / "episodes.jsonl"
     episodes = sum(1 for _ in open(records)) if records.is_file() else 0
-    print(f"load: {a.minutes:g} min, {a.workers} graphs, {episodes} episodes; median RSS per node, "
-          f"first and last {a.window:g} min:")
-    grown = []
-    for node, (first, last) in sorted(growth(samples, 60 * a.window).items()):
-        print(f"  {node:13s} {first:7.1f} MB -> {last:7.1f} MB ({last - first:+.1f})")
-        if not last - first <= a.limit_mb:
+    print(f"load: {a.minutes:g} min, {a.workers} graphs, {episodes} episodes; median RSS per node over the "
+          f"first, the second and the last {a.window:g} min:")
+    grown, unmeasured = [], []
+    for node, (first, second, last) in sorted(growth(samples, 60 * a.window).items()):
+        print(f"  {node:13s} {first:7.1f} MB, {second:7.1f} MB, {last:7.1f} MB ({last - second:+.1f} after warm-up)")
+        if math.isnan(last - second):
+            unmeasured.append(node)
+        elif last - second > a.limit_mb:
             grown.append(node)
+    if unmeasured:
+        print(f"load: no process of {', '.join(unmeasured)} ran through to the end (restarted?): not measured")
     if grown:
-        print(f"load: grew by more than {a.limit_mb:g} MB: {', '.join(grown)}")
+        print(f"load: grew by more than {a.limit_mb:g} MB after warm-up: {', '.join(grown)}")
+    if grown or unmeasured:
         return 1
-    print(f"load: no node grew by more than {a.limit_mb:g} MB")
+    print(f"load: no node grew by more than {a.limit_mb:g} MB after warm-up")
     return 0
 
 
