@@ -164,7 +164,8 @@ def test_the_inline_executor_runs_callbacks_in_the_spinning_thread_and_the_profi
         executor.spin_once(timeout_sec=0.05)
     assert threads == [threading.get_ident()] * 12
     row = profile.rows["sub /inline"]
-    assert row["n"] == 12 and len(row["waits_ms"]) == 12 and all(w >= 0 for w in row["waits_ms"])
+    assert row["n"] == 12 and len(row["waits_ms"]) == len(row["transit_ms"]) == 12
+    assert all(w >= 0 for w in row["waits_ms"] + row["transit_ms"])
     assert 0 < row["cpu_s"] <= row["wall_s"] + 1e-3
     node.destroy_node()
     source.destroy_node()

@@ -44,9 +44,10 @@ def rows_of(dump: dict, steps: int) -> List[dict]:
     """One node's profile rows, per agent step, the costliest first."""
     out = []
     for key, r in dump["rows"].items():
-        waits = r["waits_ms"]
+        waits, transits = r["waits_ms"], r.get("transit_ms", [])
         out.append({"key": key, "per_step": r["n"] / steps, "cpu_ms_step": 1e3 * r["cpu_s"] / steps,
                     "wall_ms_call": 1e3 * r["wall_s"] / max(r["n"], 1),
+                    "transit_ms_median": statistics.median(transits) if transits else None,
                     "wait_ms_median": statistics.median(waits) if waits else None,
                     "kb_msg": r["bytes"] / r["sized"] / 1024 if r["sized"] else None,
                     "ser_ms": 1e3 * r["ser_s"] / r["sized"] if r["sized"] else None,
@@ -66,17 +67,19 @@ def table(cpu: Dict[str, float], dumps: Dict[str, dict], steps: int, wall_s: flo
     lines += [f"| {n} | {1e3 * c / steps:.1f} | {100 * c / total:.0f}% |"
               for n, c in sorted(cpu.items(), key=lambda kv: -kv[1])]
     lines += ["", "Within each node (a callback's CPU includes the publishes and sections it runs; "
-              "`wait` is the median time from a message's arrival to its callback; sizes and "
-              "(de)serialisation from every 10th message):", "",
-              "| node | what | per step | CPU ms per step | wall ms per call | wait ms | KB per msg | "
+              "`transit` is the median time from a message's write to its arrival in the process, "
+              "`wait` from its arrival to its callback; sizes and (de)serialisation from every 10th "
+              "message):", "",
+              "| node | what | per step | CPU ms per step | wall ms per call | transit ms | wait ms | KB per msg | "
               "serialise ms | deserialise ms |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name in sorted(dumps, key=lambda n: -cpu.get(n, 0.0)):
         for r in rows_of(dumps[name], steps):
             if r["per_step"] < 0.005 and r["cpu_ms_step"] < 0.05:
                 continue        # once-per-episode odds and ends
             lines.append(f"| {name} | `{r['key']}` | {r['per_step']:.2f} | {r['cpu_ms_step']:.2f} | "
-                         f"{r['wall_ms_call']:.2f} | {_f(r['wait_ms_median'])} | {_f(r['kb_msg'], '{:.1f}')} | "
+                         f"{r['wall_ms_call']:.2f} | {_f(r['transit_ms_median'])} | {_f(r['wait_ms_median'])} | "
+                         f"{_f(r['kb_msg'], '{:.1f}')} | "
                          f"{_f(r['ser_ms'], '{:.3f}')} | {_f(r['deser_ms'], '{:.3f}')} |")
     return "\n".join(lines)
 

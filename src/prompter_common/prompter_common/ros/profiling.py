@@ -2,8 +2,9 @@
 
 With ``PROMPTER_PROFILE_DIR`` set, ``main_for`` instruments its node: every subscription,
 service and timer callback is timed (wall, and CPU of the thread that ran it); for each message
-taken, how long it waited between arriving in the process and its callback starting (the
-executor's queue plus the take that deserialises it); every publish call is timed, and every
+taken, its transit (from the publisher's write to its arrival in this process: DDS) and how long
+it then waited for its callback (the executor's queue plus the take that deserialises it); every
+publish call is timed, and every
 SIZE_EVERY-th message is serialised and deserialised once more, for its size in bytes and what
 (de)serialisation costs.  Code may time its own parts with ``section(key)``.  The node writes
 ``<dir>/<node>.json`` as it stops.  Unset, nothing is wrapped and ``section`` costs a dict lookup.
@@ -28,10 +29,11 @@ class Profile:
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.rows = defaultdict(lambda: {"n": 0, "wall_s": 0.0, "cpu_s": 0.0, "waits_ms": [],
+        self.rows = defaultdict(lambda: {"n": 0, "wall_s": 0.0, "cpu_s": 0.0, "waits_ms": [], "transit_ms": [],
                                          "sized": 0, "bytes": 0, "ser_s": 0.0, "deser_s": 0.0})
 
-    def add(self, key: str, wall: float, cpu: float, wait_ms: Optional[float] = None):
+    def add(self, key: str, wall: float, cpu: float, wait_ms: Optional[float] = None,
+            transit_ms: Optional[float] = None):
         with self.lock:
             row = self.rows[key]
             row["n"] += 1
@@ -39,6 +41,8 @@ class Profile:
             row["cpu_s"] += cpu
             if wait_ms is not None:
                 row["waits_ms"].append(round(wait_ms, 3))
+            if transit_ms is not None:
+                row["transit_ms"].append(round(transit_ms, 3))
 
     @contextmanager
     def section(self, key: str):
@@ -70,12 +74,14 @@ class Profile:
         key = f"sub {sub.topic_name}"
 
         def callback(msg, info):
-            wait_ms = (time.time_ns() - info["received_timestamp"]) / 1e6 if info.get("received_timestamp") else None
+            sent, received = info.get("source_timestamp"), info.get("received_timestamp")
+            wait_ms = (time.time_ns() - received) / 1e6 if received else None
+            transit_ms = (received - sent) / 1e6 if sent and received else None    # one host: one clock
             t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 return original(msg, info) if with_info else original(msg)
             finally:
-                self.add(key, time.perf_counter() - t0, time.thread_time() - c0, wait_ms)
+                self.add(key, time.perf_counter() - t0, time.thread_time() - c0, wait_ms, transit_ms)
         sub.callback = callback     # two arguments: rclpy now hands it the message info
 
     def wrap_callback(self, entity, key: str):
