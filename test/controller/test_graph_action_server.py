@@ -35,22 +35,23 @@ def test_one_goal_at_a_time_and_a_cancel_stops_it_within_a_step(ros_context, tmp
     executor = QueueOnceExecutor(num_threads=2, context=ros_context)
     executor.add_node(client)
     threading.Thread(target=executor.spin, daemon=True).start()
+    action = LockedActionClient(client, FollowInstruction, "follow_instruction")
     try:
         graph.wait_up(client, timeout=90)
-        _follow(client)
+        _follow(client, action)
         assert graph.dead() is None
         assert "goal refused: still following" in (tmp_path / "controller.log").read_text()   # and why
     finally:
         executor.shutdown()
+        action.destroy()        # destroy_node leaves it, and with it this participant, in the domain
         client.destroy_node()
         graph.stop()
 
 
-def _follow(client):
+def _follow(client, action):
     assert call(client, Trigger, "semantic_map/reset", Trigger.Request()).success
     reset = call(client, ResetEpisode, "sim/reset_episode", ResetEpisode.Request(episode_id=EPISODE), 120.0)
     assert reset.success, reset.message
-    action = LockedActionClient(client, FollowInstruction, "follow_instruction")
     assert action.wait_for_server(timeout_sec=10)
     steps = []
     goal = FollowInstruction.Goal(instruction=reset.instruction, episode_id=EPISODE)
