@@ -21,7 +21,6 @@ from prompter_interfaces.msg import ControllerStatus, InstanceLabels, SemanticMa
 from prompter_interfaces.srv import ExecuteAction, GetCollocation, ParseInstruction
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.task import Future
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -185,19 +184,9 @@ class ControllerNode(GraphNode):
             self.following = goal.instruction or "(empty instruction)"
         return GoalResponse.ACCEPT
 
-    async def on_goal(self, handle):
-        """The episode runs in a thread of its own: it waits on frames, the map and services,
-        which the node's executor (inline, in the main thread) delivers meanwhile."""
-        done = Future(executor=self.executor)
-
-        def episode():
-            try:
-                done.set_result(self.follow(handle))
-            except Exception as e:                # raised in the executor, as from a worker before
-                done.set_exception(e)
-        threading.Thread(target=episode, name="episode", daemon=True).start()
+    def on_goal(self, handle):
         try:
-            return await done
+            return self.follow(handle)
         finally:                                    # free for the next goal once this one has ended
             with self.goal_lock:
                 self.following = None
@@ -298,4 +287,4 @@ def _pose_xy(x, y):
 
 
 def main(args=None):
-    sys.exit(main_for(ControllerNode, args, inline=True))   # the episode waits in a thread of its own
+    sys.exit(main_for(ControllerNode, args))

@@ -192,9 +192,9 @@ class QueueOnceExecutor(MultiThreadedExecutor):
 
 class InlineExecutor(SingleThreadedExecutor):
     """rclpy's single-threaded executor: each callback runs in the spin loop's thread. For a node
-    whose callbacks never wait on another node (every node but the language node; the controller
-    runs its episode in a thread of its own), a thread pool adds only a hand-off and a GIL round
-    trip to each message."""
+    whose callbacks share rclpy's default (mutually exclusive) group and never wait on another
+    node, which is every node but the controller and the language node, a thread pool runs the
+    same callbacks one at a time and adds a hand-off and a GIL round trip to each message."""
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         try:
