@@ -47,7 +47,7 @@ class GraphNode(Node):
     """rclpy's Node with one default changed: publishers and subscriptions come without rclpy's
     two default QoS-event handlers (incompatible QoS, incompatible type), unless the caller
     passes its own. The executor visits every handler of every entity on each spin, and each
-    spin takes one message: the sim alone had 40 handlers for its 20 publishers
+    spin takes one message: the sim had 32 handlers for its 16 publishers
     (docs/results/graph.md, "Where the time goes"). A QoS or type mismatch still shows in
     ``ros2 topic info --verbose`` and ``ros2 doctor --report``."""
 
@@ -133,6 +133,15 @@ def call(client, request, timeout_s: float):
     return future.result()
 
 
+def _next_ready(executor, timeout_sec, wait_condition):
+    """The executor's next ready callback, or None after a timeout, a shutdown or the condition."""
+    try:
+        with profiling.section("executor: wait for a ready callback"):
+            return executor.wait_for_ready_callbacks(timeout_sec, None, wait_condition)[0]
+    except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+        return None
+
+
 class QueueOnceExecutor(MultiThreadedExecutor):
     """rclpy 7.1's MultiThreadedExecutor, submitting each task to its thread pool once.
 
@@ -170,10 +179,8 @@ class QueueOnceExecutor(MultiThreadedExecutor):
             return self._idle.wait_for(lambda: self._running == 0, timeout_sec)
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
-        try:
-            with profiling.section("executor: wait for a ready callback"):
-                task, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
-        except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+        task = _next_ready(self, timeout_sec, wait_condition)
+        if task is None:
             return
         with self._queued_lock:
             queued = task in self._queued
@@ -197,10 +204,8 @@ class InlineExecutor(SingleThreadedExecutor):
     same callbacks one at a time and adds a hand-off and a GIL round trip to each message."""
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
-        try:
-            with profiling.section("executor: wait for a ready callback"):
-                handler, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
-        except (ExternalShutdownException, ShutdownException, TimeoutException, ConditionReachedException):
+        handler = _next_ready(self, timeout_sec, wait_condition)
+        if handler is None:
             return
         handler()
         if handler.exception() is not None:
