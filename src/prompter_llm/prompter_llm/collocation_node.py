@@ -84,4 +84,4 @@ class CollocationNode(GraphNode):
 
 
 def main(args=None):
-    sys.exit(main_for(CollocationNode, args, inline=True))   # no callback waits on another node
+    sys.exit(main_for(CollocationNode, args))   # a query may take minutes: a worker, so a stop is not held up

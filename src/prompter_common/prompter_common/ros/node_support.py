@@ -199,9 +199,10 @@ class QueueOnceExecutor(MultiThreadedExecutor):
 
 class InlineExecutor(SingleThreadedExecutor):
     """rclpy's single-threaded executor: each callback runs in the spin loop's thread. For a node
-    whose callbacks share rclpy's default (mutually exclusive) group and never wait on another
-    node, which is every node but the controller and the language node, a thread pool runs the
-    same callbacks one at a time and adds a hand-off and a GIL round trip to each message."""
+    whose callbacks share rclpy's default (mutually exclusive) group, never wait on another node
+    and are short (sim_bridge, vision, semantic_map), a thread pool runs the same callbacks one at
+    a time and adds a hand-off and a GIL round trip to each message. (A callback that may run for
+    minutes, a collocation query, belongs in a worker: inline, it would hold a stop signal up.)"""
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         handler = _next_ready(self, timeout_sec, wait_condition)
