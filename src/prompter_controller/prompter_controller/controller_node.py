@@ -31,6 +31,7 @@ from prompter_common.ros.conversions import (camera_info_error, from_image, from
                                              to_image)
 from prompter_common.ros.node_support import (FRAMES, LATCHED, ConfigError, GraphNode, ServiceTimeout, call, declare,
                                           declare_profile, main_for, switch)
+from prompter_common.ros import profiling
 from prompter_common.ros.profiling import section
 
 from .episode_loop import CANCELLED, refusal, run_policy
@@ -235,12 +236,13 @@ class ControllerNode(GraphNode):
             with section("map from message"):
                 return frame, self.map_view(map_msg)
 
-        decide = policy.decide
+        if profiling.enabled():          # the policy's share of a step, for prompter-graph-profile
+            decide = policy.decide
 
-        def timed_decide(frame, view):
-            with section("policy decide"):
-                return decide(frame, view)
-        policy.decide = timed_decide
+            def timed_decide(frame, view):
+                with section("policy decide"):
+                    return decide(frame, view)
+            policy.decide = timed_decide
 
         def act(decision):
             nonlocal stamp
