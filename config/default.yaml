@@ -27,8 +27,11 @@
 /collocation:
   ros__parameters:
     model: ""                # a .gguf file or model directory; empty: the embedded SmolLM2-135M-Instruct
-    shuffles: 20             # landmark orders averaged (the paper's 20)
-    contexts: 10             # context sentences before the query (0-10)
+    prompt: statements       # statements | paper (the paper's sentence after a list of the landmarks)
+    pmi_weight: 0.5          # statements: share of the target-free score taken off (0-1)
+    encoder: minilm          # statements: the sentence encoder as one more member | off
+    shuffles: 20             # paper prompt: landmark orders averaged (the paper's 20)
+    contexts: 10             # paper prompt: context sentences before the query (0-10)
 /controller:
   ros__parameters:
     search: llm

@@ -25,7 +25,7 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 def test_the_service_answers_new_names_refuses_bad_ones_and_caches(graph, tmp_path):
     graph.add(CollocationNode, parameter_overrides=[
-        Parameter("shuffles", value=2), Parameter("contexts", value=3),
+        Parameter("prompt", value="paper"), Parameter("shuffles", value=2), Parameter("contexts", value=3),
         Parameter("cache_dir", value=str(tmp_path))])
     client = graph.client_node().create_client(GetCollocation, "llm/collocation")
     ask = lambda t, l: call(client, GetCollocation.Request(targets=t, landmarks=l), timeout=120)  # noqa: E731
@@ -58,7 +58,7 @@ def test_a_node_stopped_in_the_middle_of_a_query_exits_at_once_and_cleanly(ros_c
         while not client.service_is_ready() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.2)
         assert client.service_is_ready(), "collocation service did not come up"
-        # every pickupable class against every receptacle, 20 shuffles: minutes of model work
+        # every pickupable class against every receptacle, eleven statements: minutes of model work
         future = client.call_async(GetCollocation.Request(targets=list(PICKUPABLE), landmarks=list(RECEPTACLES)))
         end = time.monotonic() + 4
         while time.monotonic() < end:

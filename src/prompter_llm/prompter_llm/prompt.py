@@ -69,3 +69,40 @@ def build(landmarks: Sequence[str], n_contexts: int, rng: np.random.Generator) -
     order = [landmarks[i] for i in rng.permutation(len(landmarks))]
     query = QUERY.format(landmarks=listing([phrase(l) for l in order]))
     return Prompt(" ".join(sentences + [query]), tuple(landmarks))
+
+
+# -- the default prompt: statements of where a thing is -------------------------------------------
+# Sentences that end where a place would follow, each scored with " in the <landmark>." and
+# " on the <landmark>." (the model chooses the preposition: the two likelihoods are added), with
+# "a" instead of "the" where the sentence introduces the place.  No list of landmarks comes
+# before, so no position in a list biases the model and no shuffles are needed; averaging eleven
+# phrasings, written before any was measured, keeps one sentence's taste in words from deciding
+# (docs/results/collocation.md has each one's measures).
+STATEMENTS: Tuple[Tuple[str, str], ...] = (
+    ("In most homes, {target} is usually kept", "the"),
+    ("You can often find {target}", "the"),
+    ("After using {target}, I put it back", "the"),
+    ("In the house, there is {target}", "a"),
+    ("I was looking for {target} and found it", "the"),
+    ("When I walked into the room, I saw {target}", "the"),
+    ("Someone left {target}", "the"),
+    ("The photo shows {target} lying", "a"),
+    ("Where is {target}? It is", "the"),
+    ("Mom asked me to get {target}. I found it", "the"),
+    ("In the kitchen, the bedroom or the bathroom, there is {target}", "a"),
+)
+PREPOSITIONS = ("in", "on")
+
+
+def statement_prefix(template: str) -> str:
+    """The words before the target: the part every target's completions share."""
+    return template.split("{target}")[0].rstrip()
+
+
+def statement_completions(template: str, article: str, target: str, landmarks: Sequence[str]) -> List[str]:
+    """' an apple is usually kept in the fridge.', ' ... on the fridge.', ... for each landmark
+    (both prepositions, landmark by landmark), scored after :func:`statement_prefix`."""
+    said = target if target == "something" else phrase(target)
+    rest = " " + template.format(target=said)[len(statement_prefix(template)):].lstrip()
+    place = (lambda l: "the " + natural_name(l)) if article == "the" else (lambda l: phrase(l))
+    return [f"{rest} {prep} {place(l)}." for l in landmarks for prep in PREPOSITIONS]
