@@ -28,6 +28,7 @@ setup(
             'prompter-depth-frame = prompter_eval.depth_frame:main',
             'prompter-map-agreement = prompter_eval.map_agreement:main',
             'prompter-collocation-analysis = prompter_eval.collocation_analysis:main',
+            'prompter-placement-statistics = prompter_eval.placement_statistics:main',
             'prompter-feasible = prompter_eval.feasible_count:main',
             'prompter-fault-drill = prompter_eval.fault_drill:main',
             'prompter-tf-picture = prompter_eval.tf_picture:main',

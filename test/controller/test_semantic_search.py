@@ -5,9 +5,10 @@ import pytest
 
 from prompter_common import vocabulary as V
 from prompter_controller.grid import GridFrame
-from prompter_controller.semantic_search import (LLMProvider, RandomProvider, UniformProvider, container_order,
-                                                 frontier, make_provider, mark_searched, nearest_frontier,
-                                                 next_search_goal, sample_goal, target_probability, unseen_mass)
+from prompter_controller.semantic_search import (LLMProvider, RandomProvider, StatisticsProvider, UniformProvider,
+                                                 container_order, frontier, make_provider, mark_searched,
+                                                 nearest_frontier, next_search_goal, sample_goal,
+                                                 target_probability, unseen_mass)
 
 FRAME = GridFrame(0.05, (0.0, 0.0))
 
@@ -145,3 +146,19 @@ def test_containers_are_opened_most_likely_first():
              ("table", "DiningTable")]
     assert container_order("Apple", found, provider) == ["fridge", "cab_near", "cab_far", "drawer"]
     assert container_order("Apple", [("t", "DiningTable")], provider) == []
+
+
+def test_the_rule_book_and_the_training_statistics():
+    lm = ["Fridge", "Sofa", "CounterTop"]
+    assert np.allclose(make_provider("allowed")("Apple", lm), [0.5, 0.0, 0.5])       # ALFRED's table
+    assert np.allclose(make_provider("allowed")("Pillow", ["Fridge", "Microwave"]), 0.5)  # placed on neither
+    stats = StatisticsProvider({"Apple": {"Fridge": 9, "CounterTop": 1}})
+    assert np.allclose(stats("Apple", lm), [10 / 13, 1 / 13, 2 / 13])                 # one count added per pair
+    assert np.allclose(stats("AppleSliced", lm), stats("Apple", lm))                   # a slice: where its whole was
+    assert np.allclose(stats("Mug", lm), 1 / 3)                                        # never seen: equal
+    shipped = make_provider("statistics")
+    assert isinstance(shipped, StatisticsProvider)
+    # the shipped table knows that apples are kept in fridges more than on sofas
+    row = shipped("Apple", lm)
+    assert row[0] > row[1] and row[2] > row[1]
+    assert make_provider("oracle", llm=lambda t, l: np.ones((1, len(l)))).query is not None

@@ -8,13 +8,14 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid
 from rclpy.parameter import Parameter
 from prompter_interfaces.msg import InstanceLabels, SemanticMap, SimStatus
-from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, ParseInstruction, ResetEpisode
+from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, GetCollocation, ParseInstruction, ResetEpisode
 from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Trigger
 
 from prompter_common.camera import quaternion_to_yaw
 from prompter_common.ros.conversions import from_image, to_image
 from prompter_common.ros.node_support import FRAMES, LATCHED
+from prompter_common.vocabulary import COLLOCATION_LISTS
 from prompter_perception.language_node import LanguageNode
 from prompter_sim_bridge.sim_bridge_node import SimBridgeNode
 
@@ -37,7 +38,8 @@ def sim(graph):
         client.create_subscription(kind, topic, lambda m, t=topic: seen.__setitem__(t, m), qos)
     services = {name: client.create_client(kind, name) for name, kind in [
         ("sim/reset_episode", ResetEpisode), ("sim/execute_action", ExecuteAction),
-        ("sim/evaluate_episode", EvaluateEpisode), ("language/parse", ParseInstruction)]}
+        ("sim/evaluate_episode", EvaluateEpisode), ("language/parse", ParseInstruction),
+        ("sim/oracle_collocation", GetCollocation)]}
     return client, seen, services
 
 
@@ -196,3 +198,21 @@ def test_tf_places_the_camera_where_the_images_were_taken(graph):
     assert seen["odom"].child_frame_id == "base_link"
     assert math.hypot(odom.position.x, odom.position.y) == pytest.approx(0.25, abs=1e-6)
     assert quaternion_to_yaw(_q(seen["odom"].pose)) == pytest.approx(math.pi / 2, abs=1e-6)
+
+
+def test_the_oracle_collocation_answers_from_the_scene_and_refuses_unknown_names(sim):
+    client, seen, srv = sim
+    ask = lambda t, l: call(srv["sim/oracle_collocation"], GetCollocation.Request(targets=t, landmarks=l))  # noqa: E731
+    before = ask(["Apple"], ["Fridge"])
+    assert not before.success and "no episode" in before.message
+    assert call(srv["sim/reset_episode"], ResetEpisode.Request(episode_id="procedural/room/pick_and_place_simple/0"),
+                timeout=30).success
+    goal = call(srv["sim/evaluate_episode"], EvaluateEpisode.Request()).ground_truth
+    landmarks = list(COLLOCATION_LISTS["receptacles"])
+    r = ask([goal.object_target], landmarks)
+    assert r.success and r.model == "oracle", r.message
+    row = np.array(r.probabilities)
+    assert row.shape == (len(landmarks),) and row.sum() == pytest.approx(1.0, abs=1e-5)
+    assert row.max() > 100 * row.min()                         # on what holds it, next to nothing elsewhere
+    bad = ask(["Appel"], landmarks)
+    assert not bad.success and "Apple" in bad.message          # the closest known name

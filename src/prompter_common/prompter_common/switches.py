@@ -88,8 +88,11 @@ _ALL = (
            "(`oracle` = the paper's \"+ gt lang.\"; see [Instructions](docs/results/parser.md))",
            choices=("learned", "oracle")),
     Switch("search", "controller", "search",
-           "where p(target given landmark) comes from: the language model, equal for every landmark, or a "
-           "fixed random weight per (target, landmark)", choices=("llm", "uniform", "random")),
+           "where p(target given landmark) comes from: the language model; equal for every landmark; a fixed "
+           "random weight per (target, landmark); equal on the landmarks ALFRED's rules allow for the target; "
+           "placement counts of training scenes; or where this episode's scene put it (ground truth, the "
+           "upper bound; see [Search](docs/results/search.md))",
+           choices=("llm", "uniform", "random", "allowed", "statistics", "oracle")),
     Switch("inflation_radius", "controller", "inflation_radius",
            "obstacle inflation; the paper's \"incorrect enlargement\" is 0.10", low=0.0, high=10.0,
            values_text="metres from 0 to 10", default_text="the profile's radius", unset=-1.0),

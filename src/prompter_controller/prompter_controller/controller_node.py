@@ -62,6 +62,8 @@ class ControllerNode(GraphNode):
         group = ReentrantCallbackGroup()
         self.parse = self.create_client(ParseInstruction, "language/parse", callback_group=group)
         self.collocation = self.create_client(GetCollocation, "llm/collocation", callback_group=group)
+        # ground truth, asked only with search=oracle (the search's upper bound)
+        self.oracle = self.create_client(GetCollocation, "sim/oracle_collocation", callback_group=group)
         self.execute = self.create_client(ExecuteAction, "sim/execute_action", callback_group=group)
         self.republish = self.create_client(Trigger, "sim/publish_observation", callback_group=group)
         self.pub_status = self.create_publisher(ControllerStatus, "controller/status", LATCHED)
@@ -163,16 +165,26 @@ class ControllerNode(GraphNode):
         return MapView.from_occupancy((info.origin.position.x, info.origin.position.y), info.resolution, grids)
 
     # -- the episode loop ----------------------------------------------------------------------------
-    def collocation_probs(self, targets, landmarks) -> np.ndarray:
-        """The search's ``llm`` provider: (T, L) p(target | landmark) from llm/collocation."""
-        r = call(self.collocation, GetCollocation.Request(targets=[str(t) for t in targets],
-                                                          landmarks=[str(l) for l in landmarks]),
-                 self.collocation_timeout)
+    def collocation_probs(self, targets, landmarks, oracle: bool = False) -> np.ndarray:
+        """The search's ``llm`` provider: (T, L) p(target | landmark) from llm/collocation; with
+        ``oracle``, from the simulator's sim/oracle_collocation (``search=oracle``)."""
+        client, name = (self.oracle, "sim/oracle_collocation") if oracle else (self.collocation, "llm/collocation")
+        r = call(client, GetCollocation.Request(targets=[str(t) for t in targets],
+                                                landmarks=[str(l) for l in landmarks]),
+                 self.timeout if oracle else self.collocation_timeout)
         if not r.success:
-            raise RuntimeError(f"llm/collocation: {r.message}")
-        self.get_logger().info(f"llm/collocation: {len(targets)} targets x {len(landmarks)} landmarks "
+            raise RuntimeError(f"{name}: {r.message}")
+        self.get_logger().info(f"{name}: {len(targets)} targets x {len(landmarks)} landmarks "
                                f"({'cached' if r.from_cache else 'computed'}, {r.model})")
         return np.asarray(r.probabilities, dtype=float).reshape(len(targets), len(landmarks))
+
+    def search_query(self):
+        """The callable the policy's ``llm`` or ``oracle`` search asks; None for the others."""
+        if self.params.search == "llm":
+            return self.collocation_probs
+        if self.params.search == "oracle":
+            return lambda targets, landmarks: self.collocation_probs(targets, landmarks, oracle=True)
+        return None
 
     def on_goal_request(self, goal) -> GoalResponse:
         """Accept a goal only while none is being followed; the log says why one is refused
@@ -224,7 +236,7 @@ class ControllerNode(GraphNode):
         if why:
             return False, 0, why
         subtasks = [(s.object_class, s.action) for s in parsed.plan.subtasks]
-        policy = Policy(self.profile, self.params, self.collocation_probs if self.params.search == "llm" else None)
+        policy = Policy(self.profile, self.params, self.search_query())
         policy.reset(subtasks)
         stamp = None
 

@@ -3,7 +3,10 @@
 Prompter's landmark-based search: p(target at x) = sum_l p(target | l) * p(l at x), with
 p(l at x) the landmark's semantic-map layer divided by its sum, and p(target | l) the
 collocation probability from a provider: ``llm`` (the ``llm/collocation`` service, behind a
-callable the node supplies), ``uniform`` or ``random`` (the paper's baselines).  Cells already
+callable the node supplies), or one of the baselines: ``uniform`` and ``random`` (the paper's),
+``allowed`` (the rule book), ``statistics`` (placement counts of training scenes, FILM's kind of
+prior) and ``oracle`` (where this episode's scene put the target: the upper bound, read from
+the simulator).  Cells already
 searched are masked out; the goal is sampled from what remains with a seeded Generator, and
 with nothing mapped the robot explores the nearest frontier instead.  Closed containers are
 opened in order of p(target | container).  Grids as :mod:`prompter_controller.grid`.
@@ -16,20 +19,25 @@ the bedroom's drawers while no counter has been seen, not only among them.
 """
 from __future__ import annotations
 
+import json
 import math
 import zlib
+from functools import lru_cache
+from pathlib import Path
 from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
 
-from prompter_common.vocabulary import OPENABLE, RECEPTACLES, collocation_list
+from prompter_common.vocabulary import OPENABLE, RECEPTACLES, SLICED_FROM, can_place, collocation_list
 
 from .grid import Cell, GridFrame
 from .navigation import plan_path
 
 # Fridge, Cabinet, Microwave, Drawer, Safe, Box (a Laptop opens but holds nothing)
 CONTAINERS: Tuple[str, ...] = tuple(c for c in OPENABLE if c in RECEPTACLES)
+SEARCHES: Tuple[str, ...] = ("llm", "uniform", "random", "allowed", "statistics", "oracle")
+STATISTICS = Path(__file__).parent / "data" / "placement_statistics.json"
 
 
 # -- providers of p(target | landmark) -------------------------------------------------------
@@ -54,9 +62,45 @@ class RandomProvider:
         return w / w.sum() if w.sum() > 0 else w
 
 
+def _normalised(w: np.ndarray) -> np.ndarray:
+    """``w`` summing to 1; equal weights where it carries nothing (a target no rule places)."""
+    w = np.clip(np.asarray(w, float), 0, None)
+    return w / w.sum() if w.sum() > 0 else np.full(len(w), 1.0 / max(1, len(w)))
+
+
+class AllowedProvider:
+    """The rule book, no language model: equal weight on the landmarks ALFRED's task generator
+    may place the target on (its gen/constants.py table), none elsewhere."""
+
+    def __call__(self, target: str, landmarks: Sequence[str]) -> np.ndarray:
+        return _normalised([1.0 if can_place(target, l, generator=True) else 0.0 for l in landmarks])
+
+
+@lru_cache(maxsize=1)
+def shipped_statistics() -> Mapping[str, Mapping[str, float]]:
+    """The shipped placement counts (read once per process: a policy is made per episode)."""
+    return json.loads(STATISTICS.read_text())["counts"]
+
+
+class StatisticsProvider:
+    """How often training scenes had the target on each landmark (ALFRED train's initial
+    placements and procedural houses outside the evaluation seeds; FILM's learned semantic
+    policy has this kind of knowledge), with one count added to every pair so that a placement
+    the training scenes never showed is unlikely, not ruled out.  ``counts``: target ->
+    {landmark: n}; by default the shipped table (``prompter-placement-statistics`` writes it)."""
+
+    def __init__(self, counts: Optional[Mapping[str, Mapping[str, float]]] = None):
+        self.counts = counts if counts is not None else shipped_statistics()
+
+    def __call__(self, target: str, landmarks: Sequence[str]) -> np.ndarray:
+        row = self.counts.get(SLICED_FROM.get(target, target), {})     # a slice is where its whole was
+        return _normalised([row.get(l, 0.0) + 1.0 for l in landmarks])
+
+
 class LLMProvider:
-    """Collocation from the language model: ``query(targets, landmarks)`` returns the (T, L)
-    matrix the ``llm/collocation`` service answers.  The service is asked with the whole
+    """Collocation from a service: ``query(targets, landmarks)`` returns the (T, L) matrix the
+    ``llm/collocation`` service answers (``search=llm``), or the simulator's
+    ``sim/oracle_collocation`` (``search=oracle``).  The service is asked with the whole
     landmark list the prompt was built for (``collocation_list``: the paper lists all landmarks
     in the prompt), and the landmarks asked for are taken from that row and renormalised."""
 
@@ -70,21 +114,26 @@ class LLMProvider:
         if key not in self._rows:
             row = np.asarray(self.query([target], list(listed)), float).reshape(-1)
             self._rows[key] = dict(zip(listed, np.clip(row, 0, None)))
-        w = np.array([self._rows[key][l] for l in landmarks])
-        return w / w.sum() if w.sum() > 0 else np.full(len(landmarks), 1.0 / max(1, len(landmarks)))
+        return _normalised([self._rows[key][l] for l in landmarks])
 
 
 def make_provider(name: str, seed: int = 0, llm: Optional[Callable] = None):
-    """The provider for the ``search`` run switch: ``llm`` needs the service callable."""
+    """The provider for the ``search`` run switch: ``llm`` and ``oracle`` need the service
+    callable (the language model's, or the simulator's ground truth)."""
     if name == "uniform":
         return UniformProvider()
     if name == "random":
         return RandomProvider(seed)
-    if name == "llm":
+    if name == "allowed":
+        return AllowedProvider()
+    if name == "statistics":
+        return StatisticsProvider()
+    if name in ("llm", "oracle"):
         if llm is None:
-            raise ValueError("search=llm needs a collocation callable (the llm/collocation service)")
+            raise ValueError(f"search={name} needs a collocation callable (the "
+                             f"{'llm/collocation' if name == 'llm' else 'sim/oracle_collocation'} service)")
         return LLMProvider(llm)
-    raise ValueError(f"search must be llm, uniform or random, got {name!r}")
+    raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {name!r}")
 
 
 # -- the search distribution -----------------------------------------------------------------

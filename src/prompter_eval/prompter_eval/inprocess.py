@@ -18,6 +18,7 @@ from prompter_mapping.semantic_map import SemanticMap
 from prompter_sim_bridge.failure_modes import PLAN_FIELDS, plan_matches
 from prompter_sim_bridge.feasible import infeasible
 from prompter_sim_bridge.goals import enclosed_classes, evaluate
+from prompter_sim_bridge.oracle import placement_rows
 from prompter_sim_bridge.world.depth_sensor import DepthSensor
 from prompter_sim_bridge.world.scene import Scene
 from prompter_sim_bridge.world.world import World
@@ -68,7 +69,7 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     parse, or with ``parser`` (a LearnedParser) the parse of the instruction text (``instructions``
     goal or goal+steps, as the runner sends it).  ``search=llm`` asks ``collocation(targets,
     landmarks)``, by default the collocation core itself (the embedded model and its warm cache),
-    as the graph asks its service. ``perceiver`` replaces gt vision by the learned network;
+    as the graph asks its service; ``search=oracle`` asks the scene, as the graph asks the sim. ``perceiver`` replaces gt vision by the learned network;
     ``map_params`` go to the semantic map (the node's parameters, e.g. ``floor_height``);
     ``depth`` as the vision node's parameter (``sensor`` needs a world with a depth sensor)."""
     own = world is None
@@ -88,6 +89,8 @@ def run(scene: Scene, profile: RobotProfile, params: PolicyParams, max_steps: in
     smap = SemanticMap(camera_height=profile.camera.height, **(map_params or {}))
     if params.search == "llm" and collocation is None:
         collocation = default_collocation()
+    if params.search == "oracle":            # the scene's placements, as sim/oracle_collocation answers
+        collocation = lambda targets, landmarks: placement_rows(world.scene, targets, landmarks)  # noqa: E731
     policy = Policy(profile, params, collocation)
     policy.reset(plan, smap.resolution)
     obs, taken = [obs], [0]      # the observation now (act replaces it), actions taken

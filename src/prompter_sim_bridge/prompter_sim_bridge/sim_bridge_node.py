@@ -4,9 +4,10 @@ Publishes the camera (colour, REP-118 depth, ground-truth instances + labels, a 
 each image under its stamp and a latched one on camera/camera_info; with
 ``depth_sensor`` on, also the modelled depth camera's reading registered to the colour image),
 the agent and optical-frame poses, REP-105 frames on /tf and /tf_static with odometry on
-``odom``, and the episode status; serves reset / execute / evaluate.
-Ground truth leaves this node only through the depth and instance topics, the evaluate service
-and the text of its answers and status (for people: the controller reads the result code only).
+``odom``, and the episode status; serves reset / execute / evaluate, and ``sim/oracle_collocation``.
+Ground truth leaves this node only through the depth and instance topics, the evaluate service,
+the oracle collocation (read by the controller with ``search=oracle`` alone) and the text of
+its answers and status (for people: the controller reads the result code only).
 All frames of one observation share one header stamp, so consumers can pair them.
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ import threading
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from prompter_interfaces.msg import InstanceLabel, InstanceLabels, SimStatus, TaskPlan
-from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, ResetEpisode
+from prompter_interfaces.srv import EvaluateEpisode, ExecuteAction, GetCollocation, ResetEpisode
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -32,7 +33,7 @@ from prompter_common.ros.node_support import (FRAMES, LATCHED, TF, TF_STATIC, Co
                                               declare, declare_profile, main_for, switch)
 from prompter_common.ros.profiling import section
 
-from . import episodes, feasible, goals
+from . import episodes, feasible, goals, oracle
 from .world.depth_sensor import DepthSensor
 from .world.world import ACTIONS, World
 
@@ -81,6 +82,7 @@ class SimBridgeNode(GraphNode):
         self.create_service(ResetEpisode, "sim/reset_episode", self.on_reset)
         self.create_service(ExecuteAction, "sim/execute_action", self.on_execute)
         self.create_service(EvaluateEpisode, "sim/evaluate_episode", self.on_evaluate)
+        self.create_service(GetCollocation, "sim/oracle_collocation", self.on_oracle_collocation)
         # publish the current observation again (not an action): a client that joined late, or
         # lost a frame, gets one complete observation; the message is its stamp, sec.nanosec
         self.create_service(Trigger, "sim/publish_observation", self.on_publish_observation)
@@ -216,6 +218,23 @@ class SimBridgeNode(GraphNode):
             response.ground_truth = TaskPlan(task_type=ep.task_type, object_target=ep.object,
                                              parent_target=ep.parent, mrecep_target=ep.mrecep,
                                              toggle_target=ep.toggle, sliced=ep.sliced, confidence=1.0)
+        return response
+
+    def on_oracle_collocation(self, request, response):
+        """search=oracle: p(target | landmark) from where the scene has the targets now."""
+        with self.lock:
+            scene = self.world.scene
+            if scene is None:
+                response.success, response.message = False, "no episode loaded"
+                return response
+            try:
+                rows = oracle.placement_rows(scene, list(request.targets), list(request.landmarks))
+            except ValueError as e:        # an unknown class name
+                response.success, response.message = False, str(e)
+                return response
+        response.success, response.model, response.from_cache = True, "oracle", False
+        response.probabilities = rows.astype(float).ravel().tolist()
+        response.message = f"{len(request.targets)} targets x {len(request.landmarks)} landmarks from the scene"
         return response
 
     def destroy_node(self):
