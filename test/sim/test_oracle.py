@@ -31,3 +31,9 @@ def test_each_target_weighs_the_landmarks_it_rests_on():
 def test_unknown_names_are_refused_with_the_closest_known():
     with pytest.raises(V.UnknownClassError, match="Fridge"):
         placement_rows(kitchen(), ["Egg"], ["fridge"])
+
+
+def test_empty_lists_are_refused():
+    for targets, landmarks in (([], LANDMARKS), (["Egg"], [])):
+        with pytest.raises(ValueError, match="non-empty"):
+            placement_rows(kitchen(), targets, landmarks)

@@ -274,6 +274,20 @@ def _collocation(landmarks: List[str]) -> List[Request]:
             for name, t, l, why in cases]
 
 
+def _oracle_collocation(landmarks: List[str]) -> List[Request]:
+    """The simulator's ground-truth collocation: refused before an episode, and for bad names."""
+    out = [Request("oracle before any episode", {"targets": ["Apple"], "landmarks": landmarks}, NOT_FOUND, "unloaded")]
+    for name, t, l, why in (("no targets", [], landmarks, "non-empty"), ("no landmarks", ["Apple"], [], "non-empty"),
+                            ("a name outside the vocabulary", ["Appel"], landmarks, "Apple"),
+                            ("a control character in a landmark", ["Apple"], ["Fridge\x07"], "unknown"),
+                            ("300 characters", ["A" * 300], landmarks, "unknown")):
+        out.append(Request(f"oracle: {name}", {"targets": t, "landmarks": l}, {"success": False, "message": why},
+                           "loaded"))
+    out.append(Request("oracle: every landmark", {"targets": ["Apple", "Mug"], "landmarks": landmarks},
+                       {"success": True}, "loaded"))
+    return out
+
+
 def _parse() -> List[Request]:
     return [Request("empty instruction, 1000-character episode id", {"instruction": "", "episode_id": "x" * 1000},
                     {"success": False, "message": "empty"}),
@@ -340,6 +354,7 @@ def service_requests(service: str, srv_type: str, width: int, height: int, landm
     rng = random.Random(f"{seed}:{service}")
     by_name = {"/sim/reset_episode": _reset, "/sim/execute_action": lambda: _execute(width, height),
                "/llm/collocation": lambda: _collocation(landmarks), "/language/parse": _parse,
+               "/sim/oracle_collocation": lambda: _oracle_collocation(landmarks),
                "/follow_instruction/_action/send_goal": lambda: _goals(rng),
                "/follow_instruction/_action/cancel_goal": lambda: [
                    Request("cancel an unknown goal", {"goal_info": {"goal_id": uuid(rng)}}, {"return_code": 2}),

@@ -36,7 +36,10 @@ def _landmark_of(scene: Scene, parent: Optional[str], landmarks: frozenset) -> O
 
 def placement_rows(scene: Scene, targets: Sequence[str], landmarks: Sequence[str]) -> np.ndarray:
     """(T, L) p(target | landmark) rows from the scene's placements; unknown names raise
-    ``UnknownClassError`` (a ValueError), as the language model's service refuses them."""
+    ``UnknownClassError`` (a ValueError), as the language model's service refuses them, and so
+    do empty lists."""
+    if not targets or not landmarks:
+        raise ValueError("targets and landmarks must both be non-empty")
     for name in list(targets) + list(landmarks):
         V.check_class(name)
     asked = frozenset(landmarks)
