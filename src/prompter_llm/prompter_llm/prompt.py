@@ -76,7 +76,8 @@ def build(landmarks: Sequence[str], n_contexts: int, rng: np.random.Generator) -
 # " on the <landmark>." (the model chooses the preposition: the two likelihoods are added), with
 # "a" instead of "the" where the sentence introduces the place.  No list of landmarks comes
 # before, so no position in a list biases the model and no shuffles are needed; averaging eleven
-# phrasings, written before any was measured, keeps one sentence's taste in words from deciding
+# phrasings (five written and measured first, six more after; none dropped for its score) keeps
+# one sentence's taste in words from deciding
 # (docs/results/collocation.md has each one's measures).
 STATEMENTS: Tuple[Tuple[str, str], ...] = (
     ("In most homes, {target} is usually kept", "the"),
