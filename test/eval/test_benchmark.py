@@ -103,7 +103,9 @@ def test_a_killed_controller_marks_its_episode_and_the_run_goes_on(tmp_path):
     import time
 
     from prompter_common.launch import node_parameters
-    long_one = "procedural/room/pick_two_obj_and_place/0"
+    # 283 steps at 90db8ff (about 20 s on the graph), so the kill 3 s in lands mid-episode; the
+    # two-object room used before took 42 steps with the statements prior and could end first
+    long_one = "procedural/room/pick_heat_then_place_in_recep/2"
     args = argparse.Namespace(out=str(tmp_path), instructions="goal", timeout=120.0,
                               domains=[int(os.environ["ROS_DOMAIN_ID"])], record=False, record_topics=[])
     todo = queue.Queue()
