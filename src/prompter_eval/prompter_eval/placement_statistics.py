@@ -20,7 +20,7 @@ import sys
 import time
 from collections import Counter, defaultdict
 from pathlib import Path
-from typing import Dict, Iterable, Optional
+from typing import Dict, Iterable
 
 from prompter_common import vocabulary as V
 
@@ -29,25 +29,12 @@ from prompter_controller.semantic_search import STATISTICS as OUT
 HOUSE_SEED0 = 100000
 
 
-def resting_place(scene, obj) -> Optional[str]:
-    """The class of the fixed receptacle ``obj`` rests on or in, through movable receptacles."""
-    seen, parent = set(), obj.parent
-    while parent and parent not in seen:
-        seen.add(parent)
-        r = scene.receptacle(parent)
-        if r is not None:
-            return r.cls
-        holder = scene.object(parent)
-        parent = holder.parent if holder is not None else None
-    return None
-
-
 def count_scene(scene, counts: Dict[str, Counter]) -> None:
     for o in scene.objects:
         if o.cls in V.PICKUPABLE:
-            place = resting_place(scene, o)
+            place = scene.resting_place(o)          # an apple on a plate on the counter: the counter
             if place is not None:
-                counts[o.cls][place] += 1
+                counts[o.cls][place.cls] += 1
 
 
 def statistics(scenes: Iterable, progress=None) -> Dict[str, Dict[str, int]]:

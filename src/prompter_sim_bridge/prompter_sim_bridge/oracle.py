@@ -9,7 +9,7 @@ still ends somewhere when the target sits on none of the landmarks asked about.
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -18,20 +18,6 @@ from prompter_common import vocabulary as V
 from .world.scene import Scene
 
 FLOOR = 1e-3     # the weight every landmark keeps, against one instance's weight of 1
-
-
-def _landmark_of(scene: Scene, parent: Optional[str], landmarks: frozenset) -> Optional[str]:
-    """The first holder up the chain whose class is a landmark (None: held, or on none)."""
-    seen = set()
-    while parent and parent not in seen:
-        seen.add(parent)
-        holder = scene.receptacle(parent) or scene.object(parent)
-        if holder is None:
-            return None
-        if holder.cls in landmarks:
-            return holder.cls
-        parent = holder.parent
-    return None
 
 
 def placement_rows(scene: Scene, targets: Sequence[str], landmarks: Sequence[str]) -> np.ndarray:
@@ -48,7 +34,7 @@ def placement_rows(scene: Scene, targets: Sequence[str], landmarks: Sequence[str
         whole = V.SLICED_FROM.get(target, target)
         for o in scene.objects:
             if o.cls in (target, whole):
-                lm = _landmark_of(scene, o.parent, asked)
+                lm = next((h.cls for h in scene.holders(o) if h.cls in asked), None)
                 if lm is not None:
                     out[i, list(landmarks).index(lm)] += 1.0
     return out / out.sum(axis=1, keepdims=True)

@@ -13,7 +13,7 @@ controller can measure from depth and camera pose (docs/design.md §8.3, "correc
 from __future__ import annotations
 
 import math
-from typing import List, Optional, Tuple
+from typing import List, Tuple
 
 import numpy as np
 import pybullet as p
@@ -67,18 +67,6 @@ def _contents(world, sid: str) -> List[SceneObject]:
         out += kids
         frontier = [o.id for o in kids]
     return out
-
-
-def _container(world, o: SceneObject) -> Optional[Receptacle]:
-    """The fixed receptacle an object ultimately rests in (walking up movable receptacles)."""
-    seen = set()
-    while o is not None and o.parent and o.parent not in seen:
-        seen.add(o.parent)
-        r = world.scene.receptacle(o.parent)
-        if r is not None:
-            return r
-        o = world.scene.object(o.parent)
-    return None
 
 
 def _placeable(obj_cls: str, recep_cls: str) -> bool:
@@ -224,7 +212,7 @@ HANDLERS = {
 # -- state and placement helpers --------------------------------------------------------------
 def _apply_appliances(world, objs: List[SceneObject]) -> None:
     for o in objs:
-        r = _container(world, o)
+        r = world.scene.resting_place(o)
         if r is None or not r.is_on:
             continue
         if r.cls == "Microwave" and o.cls in V.HEATABLE:

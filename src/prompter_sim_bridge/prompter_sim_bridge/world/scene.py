@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, fields
-from typing import List, Optional, Tuple
+from typing import List, Optional, Tuple, Union
 
 
 @dataclass
@@ -133,6 +133,24 @@ class Scene:
 
     def object(self, oid: str) -> Optional[SceneObject]:
         return next((o for o in self.objects if o.id == oid), None)
+
+    def holders(self, thing) -> List[Union[Receptacle, SceneObject]]:
+        """What ``thing`` rests on or in, nearest first: movable receptacles, then the fixed
+        receptacle and whatever that stands on (an apple, its plate, the counter); empty for a
+        held object.  A cycle in the parents ends the chain."""
+        out, seen, parent = [], set(), thing.parent
+        while parent and parent not in seen:
+            seen.add(parent)
+            holder = self.receptacle(parent) or self.object(parent)
+            if holder is None:
+                break
+            out.append(holder)
+            parent = holder.parent
+        return out
+
+    def resting_place(self, thing) -> Optional[Receptacle]:
+        """The fixed receptacle ``thing`` ultimately rests in (through movable receptacles)."""
+        return next((h for h in self.holders(thing) if isinstance(h, Receptacle)), None)
 
 
 def _make(kind, d: dict):
